@@ -1,0 +1,209 @@
+//! Plane geometry shared by every stage: polygons from curves, signed areas, and exact
+//! (polygon-boolean, never raster) areas, unions and intersection-over-union.
+//!
+//! Conventions: y up; a counter-clockwise polygon has positive signed area. Fill is non-zero, as
+//! in TrueType and CFF, so overlapping contours of one orientation add up rather than cancel.
+
+use i_overlay::core::fill_rule::FillRule;
+use i_overlay::core::overlay_rule::OverlayRule;
+use i_overlay::float::single::SingleFloatOverlay;
+use i_overlay::float::simplify::SimplifyShape;
+use kurbo::{BezPath, PathEl, Point};
+
+/// A closed polygon; the last point is not a repeat of the first.
+pub type Polygon = Vec<Point>;
+
+/// Flattens a path into closed polygons within `tolerance` (kurbo's flattening), dropping
+/// repeated closing points and contours with fewer than three distinct points.
+pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
+    let mut out = Vec::new();
+    let mut cur: Polygon = Vec::new();
+    let finish = |cur: &mut Polygon, out: &mut Vec<Polygon>| {
+        while cur.len() > 1 && cur.first() == cur.last() {
+            cur.pop();
+        }
+        cur.dedup();
+        if cur.len() >= 3 {
+            out.push(std::mem::take(cur));
+        } else {
+            cur.clear();
+        }
+    };
+    kurbo::flatten(path.iter(), tolerance, |el| match el {
+        PathEl::MoveTo(p) => {
+            finish(&mut cur, &mut out);
+            cur.push(p);
+        }
+        PathEl::LineTo(p) => cur.push(p),
+        PathEl::ClosePath => finish(&mut cur, &mut out),
+        _ => {}
+    });
+    finish(&mut cur, &mut out);
+    out
+}
+
+/// Signed area (shoelace): positive for counter-clockwise in y-up coordinates.
+pub fn signed_area(poly: &[Point]) -> f64 {
+    let n = poly.len();
+    let mut a = 0.0;
+    for i in 0..n {
+        let p = poly[i];
+        let q = poly[(i + 1) % n];
+        a += p.x * q.y - q.x * p.y;
+    }
+    0.5 * a
+}
+
+/// Sum of signed areas: for a set of non-overlapping contours with holes reversed, its area.
+pub fn net_area(polys: &[Polygon]) -> f64 {
+    polys.iter().map(|p| signed_area(p)).sum()
+}
+
+fn to_rings(polys: &[Polygon]) -> Vec<Vec<[f64; 2]>> {
+    polys.iter().map(|p| p.iter().map(|q| [q.x, q.y]).collect()).collect()
+}
+
+fn from_shapes(shapes: Vec<Vec<Vec<[f64; 2]>>>) -> Vec<Polygon> {
+    shapes
+        .into_iter()
+        .flatten()
+        .map(|ring| ring.into_iter().map(|[x, y]| Point::new(x, y)).collect())
+        .collect()
+}
+
+fn shapes_area(shapes: &[Vec<Vec<[f64; 2]>>]) -> f64 {
+    shapes
+        .iter()
+        .flatten()
+        .map(|ring| {
+            let n = ring.len();
+            (0..n)
+                .map(|i| {
+                    let [x0, y0] = ring[i];
+                    let [x1, y1] = ring[(i + 1) % n];
+                    x0 * y1 - x1 * y0
+                })
+                .sum::<f64>()
+                * 0.5
+        })
+        .sum()
+}
+
+/// The union of polygons under the non-zero rule, as simple contours: outer boundaries
+/// counter-clockwise, holes clockwise.
+pub fn union(polys: &[Polygon]) -> Vec<Polygon> {
+    if polys.is_empty() {
+        return Vec::new();
+    }
+    from_shapes(to_rings(polys).simplify_shape(FillRule::NonZero))
+}
+
+/// Area covered by the polygons under the non-zero rule (overlaps counted once).
+pub fn filled_area(polys: &[Polygon]) -> f64 {
+    if polys.is_empty() {
+        return 0.0;
+    }
+    shapes_area(&to_rings(polys).simplify_shape(FillRule::NonZero))
+}
+
+/// Area covered by both `a` and `b` (each filled with the non-zero rule).
+pub fn intersection_area(a: &[Polygon], b: &[Polygon]) -> f64 {
+    if a.is_empty() || b.is_empty() {
+        return 0.0;
+    }
+    // Simplify each side first so that the non-zero rule applies within a side, not across both.
+    let sa = to_rings(&union(a));
+    let sb = to_rings(&union(b));
+    shapes_area(&sa.overlay(&sb, OverlayRule::Intersect, FillRule::NonZero))
+}
+
+/// Intersection over union of two filled regions, computed exactly with polygon booleans.
+/// Two empty regions count as identical (1.0).
+pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {
+    let ua = union(a);
+    let ub = union(b);
+    let area_a = net_area(&ua);
+    let area_b = net_area(&ub);
+    if area_a <= 0.0 && area_b <= 0.0 {
+        return 1.0;
+    }
+    let inter = if ua.is_empty() || ub.is_empty() {
+        0.0
+    } else {
+        shapes_area(&to_rings(&ua).overlay(&to_rings(&ub), OverlayRule::Intersect, FillRule::NonZero))
+    };
+    let uni = area_a + area_b - inter;
+    if uni <= 0.0 {
+        0.0
+    } else {
+        (inter / uni).clamp(0.0, 1.0)
+    }
+}
+
+/// Intersection over union of two outlines, flattened to `tolerance` first.
+pub fn path_iou(a: &BezPath, b: &BezPath, tolerance: f64) -> f64 {
+    iou(&flatten(a, tolerance), &flatten(b, tolerance))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
+        vec![Point::new(x0, y0), Point::new(x1, y0), Point::new(x1, y1), Point::new(x0, y1)]
+    }
+
+    #[test]
+    fn areas_and_orientation() {
+        let r = rect(0.0, 0.0, 4.0, 2.0);
+        assert_eq!(signed_area(&r), 8.0);
+        let mut rev = r.clone();
+        rev.reverse();
+        assert_eq!(signed_area(&rev), -8.0);
+    }
+
+    #[test]
+    fn iou_of_overlapping_squares() {
+        let a = vec![rect(0.0, 0.0, 2.0, 2.0)];
+        let b = vec![rect(1.0, 0.0, 3.0, 2.0)];
+        assert!((iou(&a, &b) - 2.0 / 6.0).abs() < 1e-9);
+        assert!((iou(&a, &a) - 1.0).abs() < 1e-12);
+        assert_eq!(iou(&a, &[]), 0.0);
+    }
+
+    #[test]
+    fn nonzero_fill_is_what_a_rasteriser_shows() {
+        // Same direction: the overlap is covered once.
+        let polys = vec![rect(0.0, 0.0, 2.0, 2.0), rect(1.0, 0.0, 3.0, 2.0)];
+        assert!((filled_area(&polys) - 6.0).abs() < 1e-9);
+        assert!((net_area(&union(&polys)) - 6.0).abs() < 1e-9);
+        // Opposite directions: winding numbers cancel in the overlap, which is left empty.
+        let mut b = rect(1.0, 0.0, 3.0, 2.0);
+        b.reverse();
+        let polys = vec![rect(0.0, 0.0, 2.0, 2.0), b];
+        assert!((filled_area(&polys) - 4.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn holes_are_respected() {
+        let mut hole = rect(1.0, 1.0, 3.0, 3.0);
+        hole.reverse();
+        let ring = vec![rect(0.0, 0.0, 4.0, 4.0), hole];
+        assert!((filled_area(&ring) - 12.0).abs() < 1e-9);
+        let full = vec![rect(0.0, 0.0, 4.0, 4.0)];
+        assert!((iou(&ring, &full) - 12.0 / 16.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn flatten_drops_closing_duplicates() {
+        let mut p = BezPath::new();
+        p.move_to((0.0, 0.0));
+        p.line_to((10.0, 0.0));
+        p.quad_to((10.0, 10.0), (0.0, 10.0));
+        p.line_to((0.0, 0.0));
+        p.close_path();
+        let polys = flatten(&p, 0.1);
+        assert_eq!(polys.len(), 1);
+        assert_ne!(polys[0].first(), polys[0].last());
+    }
+}

@@ -1,0 +1,19 @@
+//! zimorph makes new Chinese fonts by morphing between two existing ones.
+//!
+//! The pipeline, one module per stage, data flowing one way:
+//! font ([`input`]) → placement in the template box ([`placement`]) → … → font ([`output`]).
+//! Shared geometry lives in [`geometry`]; the character sets in [`charset`].
+#![warn(missing_docs)]
+#![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
+
+pub mod atomic;
+pub mod charset;
+pub mod compare;
+pub mod convert;
+pub mod error;
+pub mod geometry;
+pub mod input;
+pub mod output;
+pub mod placement;
+
+pub use error::{Error, GlyphError, Result};

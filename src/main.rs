@@ -1,0 +1,109 @@
+//! The zimorph command line: parses arguments and calls the library.
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use zimorph::charset::Charset;
+
+/// Make new Chinese fonts by morphing between two existing ones.
+#[derive(Parser)]
+#[command(name = "zimorph", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Write the chosen characters of one font as a TrueType font.
+    Convert {
+        /// Input font: PATH, or PATH#N for face N of a collection (.ttc).
+        font: String,
+        /// Output TrueType font.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Characters to write: gb2312, gb2312-hanzi, gb2312-symbols, chars:STRING or file:PATH.
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// Family name of the output font (default: the input's).
+        #[arg(long)]
+        family_name: Option<String>,
+        /// Units per em of the output (default: the input's). A finer grid that is a whole
+        /// multiple of the input's (4000 for a 1000-unit CFF font) keeps corners exact and
+        /// curves closer once control points are rounded to integers.
+        #[arg(long)]
+        upem: Option<u16>,
+        /// Print nothing but errors.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Compare two fonts glyph by glyph: geometric IoU of their outlines (exact, no raster).
+    Compare {
+        /// First font (its units are the frame of comparison).
+        a: String,
+        /// Second font.
+        b: String,
+        /// Characters to compare (as for convert).
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// How many of the worst glyphs to list.
+        #[arg(long, default_value_t = 10)]
+        worst: usize,
+    },
+}
+
+fn run(cli: Cli) -> zimorph::Result<()> {
+    match cli.command {
+        Command::Convert { font, output, charset, family_name, upem, quiet } => {
+            let opts = zimorph::convert::ConvertOptions { charset: Charset::parse(&charset)?, family_name, upem };
+            let start = std::time::Instant::now();
+            let s = zimorph::convert::run_convert(&font, &output, &opts)?;
+            if !quiet {
+                eprintln!(
+                    "wrote {}: {} glyphs, {} not in the font, {} unreadable, {:.2} s",
+                    output.display(),
+                    s.written,
+                    s.missing,
+                    s.failed.len(),
+                    start.elapsed().as_secs_f64()
+                );
+                for (ch, why) in s.failed.iter().take(10) {
+                    eprintln!("  {ch} (U+{:04X}): {why}", *ch as u32);
+                }
+            }
+        }
+        Command::Compare { a, b, charset, worst } => {
+            use zimorph::charset::Class;
+            use zimorph::input::{Font, FontFile};
+            let charset = Charset::parse(&charset)?;
+            let (fa, fb) = (FontFile::open(&a)?, FontFile::open(&b)?);
+            let (fa, fb) = (Font::parse(&fa)?, Font::parse(&fb)?);
+            let c = zimorph::compare::compare_fonts(&fa, &fb, &charset);
+            println!("{} glyphs compared, {} in only one font or unreadable", c.glyphs.len(), c.unmatched);
+            for (label, class) in [("all", None), ("hanzi", Some(Class::Hanzi)), ("symbols", Some(Class::Symbol))] {
+                let n = c.glyphs.iter().filter(|g| class.is_none_or(|k| g.class == k)).count();
+                if n > 0 {
+                    println!(
+                        "{label:8} n={n:5}  IoU mean {:.4}  p5 {:.4}  min {:.4}",
+                        c.mean(class),
+                        c.percentile(class, 5.0),
+                        c.percentile(class, 0.0)
+                    );
+                }
+            }
+            let list: Vec<String> = c.worst(worst).iter().map(|g| format!("{} {:.4}", g.ch, g.iou)).collect();
+            println!("worst: {}", list.join(", "));
+        }
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("zimorph: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
