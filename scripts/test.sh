@@ -11,4 +11,11 @@ if [ ! -x .venv/bin/python ] || ! cmp -s "$req" .venv/requirements.txt; then
   cp "$req" .venv/requirements.txt
 fi
 export ZIMORPH_PYTHON="$PWD/.venv/bin/python"
+# The stroke data the templates are built from, for the test that rebuilds them.
+data=target/hanzi-writer-data
+if [ ! -f "$data/node_modules/hanzi-writer-data/package.json" ]; then
+  mkdir -p "$data"
+  npm install --silent --no-audit --no-fund --prefix "$data" hanzi-writer-data@2.0.1 >/dev/null
+fi
+export ZIMORPH_HANZI_DATA="$PWD/$data/node_modules/hanzi-writer-data"
 exec cargo test --release "$@"

@@ -7,13 +7,18 @@
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 
 pub mod atomic;
+pub mod bench;
 pub mod charset;
 pub mod compare;
 pub mod convert;
+pub mod draw;
 pub mod error;
 pub mod geometry;
 pub mod input;
 pub mod output;
 pub mod placement;
+pub mod template;
+pub mod template_build;
+pub mod triangulate;
 
 pub use error::{Error, GlyphError, Result};

@@ -37,6 +37,16 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Build or inspect the stroke templates.
+    Templates {
+        #[command(subcommand)]
+        action: TemplatesAction,
+    },
+    /// Print benchmark figures (see README: Benchmarks).
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
     /// Compare two fonts glyph by glyph: geometric IoU of their outlines (exact, no raster).
     Compare {
         /// First font (its units are the frame of comparison).
@@ -49,6 +59,38 @@ enum Command {
         /// How many of the worst glyphs to list.
         #[arg(long, default_value_t = 10)]
         worst: usize,
+    },
+}
+
+#[derive(Subcommand)]
+enum TemplatesAction {
+    /// Rebuild the templates from the hanzi-writer-data npm package (maintainers, once).
+    Build {
+        /// The package folder (or a folder holding node_modules/hanzi-writer-data).
+        data_dir: PathBuf,
+        /// Where to write the template file.
+        #[arg(short, long, default_value = "templates/gb2312.zmt")]
+        output: PathBuf,
+    },
+    /// Draw templates as an SVG sheet: strokes, key points, hidden parts, medians, triangles.
+    Show {
+        /// The characters to draw.
+        chars: String,
+        /// Output SVG file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Template size, load time, union IoU against AR PL KaitiM GB; build time with --data.
+    Templates {
+        /// The full AR PL KaitiM GB font (gkai00mp.ttf).
+        kaiti: String,
+        /// hanzi-writer-data folder: also time a rebuild and measure the source curves.
+        #[arg(long)]
+        data: Option<PathBuf>,
     },
 }
 
@@ -71,6 +113,29 @@ fn run(cli: Cli) -> zimorph::Result<()> {
                     eprintln!("  {ch} (U+{:04X}): {why}", *ch as u32);
                 }
             }
+        }
+        Command::Templates { action: TemplatesAction::Build { data_dir, output } } => {
+            let start = std::time::Instant::now();
+            let (templates, r) = zimorph::template_build::build_all(&data_dir)?;
+            let bytes = templates.encode();
+            zimorph::atomic::check_output(&output, &[])?;
+            zimorph::atomic::write_atomic(&output, &bytes)?;
+            eprintln!(
+                "wrote {}: {} templates, {} strokes ({} sampled finer to stay simple), {} connection triangles; \
+                 key points per stroke mean {:.2} max {}, points per stroke mean {:.1} max {}; {} bytes; {:.1} s",
+                output.display(), r.characters, r.strokes, r.refined_strokes, r.connections,
+                r.key_points_mean, r.key_points_max, r.points_mean, r.points_max, bytes.len(),
+                start.elapsed().as_secs_f64()
+            );
+        }
+        Command::Templates { action: TemplatesAction::Show { chars, output } } => {
+            let templates = zimorph::template::Templates::embedded()?;
+            let svg = zimorph::draw::template_sheet(templates, &chars)?;
+            zimorph::atomic::check_output(&output, &[])?;
+            zimorph::atomic::write_atomic(&output, svg.as_bytes())?;
+        }
+        Command::Bench { what: BenchWhat::Templates { kaiti, data } } => {
+            print!("{}", zimorph::bench::templates(&kaiti, data.as_deref())?);
         }
         Command::Compare { a, b, charset, worst } => {
             use zimorph::charset::Class;

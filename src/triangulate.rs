@@ -1,0 +1,141 @@
+//! Constrained Delaunay triangulation (spade) of polygons given as rings of points: the
+//! triangles that lie inside (non-zero winding), with their corners as indices into the rings'
+//! concatenated points, counter-clockwise. No points are added, so every vertex of the mesh is a
+//! point whose position is known in both fonts of a morph.
+
+use kurbo::Point;
+use spade::handles::FixedVertexHandle;
+use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+/// Why a triangulation failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum TriangulateError {
+    #[error("a point is not finite or out of range")]
+    BadPoint,
+    #[error("two points coincide")]
+    Duplicate,
+    #[error("polygon edges cross")]
+    Crossing,
+}
+
+struct Vertex {
+    pos: Point2<f64>,
+    index: u32,
+}
+
+impl HasPosition for Vertex {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.pos
+    }
+}
+
+/// Winding number of closed rings around `p`.
+pub fn winding(rings: &[&[Point]], p: Point) -> i32 {
+    let mut w = 0;
+    for ring in rings {
+        let n = ring.len();
+        for i in 0..n {
+            let a = ring[i];
+            let b = ring[(i + 1) % n];
+            let cross = (b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y);
+            if a.y <= p.y {
+                if b.y > p.y && cross > 0.0 {
+                    w += 1;
+                }
+            } else if b.y <= p.y && cross < 0.0 {
+                w -= 1;
+            }
+        }
+    }
+    w
+}
+
+/// Triangulates the region enclosed by `rings` (non-zero rule). Edges of the rings are
+/// constraints; the rings must not cross each other or themselves and must not share points.
+pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    let mut vertices = Vec::new();
+    let mut edges = Vec::new();
+    let mut base = 0usize;
+    for ring in rings {
+        let n = ring.len();
+        for (i, p) in ring.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite()) || p.x.abs() > 1e7 || p.y.abs() > 1e7 {
+                return Err(TriangulateError::BadPoint);
+            }
+            vertices.push(Vertex { pos: Point2::new(p.x, p.y), index: (base + i) as u32 });
+            edges.push([base + i, base + (i + 1) % n]);
+        }
+        base += n;
+    }
+    let count = vertices.len();
+    let mut crossing = false;
+    let cdt: ConstrainedDelaunayTriangulation<Vertex> =
+        ConstrainedDelaunayTriangulation::try_bulk_load_cdt(vertices, edges, |_| crossing = true)
+            .map_err(|_| TriangulateError::BadPoint)?;
+    if crossing {
+        return Err(TriangulateError::Crossing);
+    }
+    if cdt.num_vertices() != count {
+        return Err(TriangulateError::Duplicate);
+    }
+    let index = |h: FixedVertexHandle| cdt.vertex(h).data().index;
+    let mut tris = Vec::new();
+    for face in cdt.inner_faces() {
+        let [a, b, c] = face.vertices();
+        let pa = a.position();
+        let pb = b.position();
+        let pc = c.position();
+        let centroid = Point::new((pa.x + pb.x + pc.x) / 3.0, (pa.y + pb.y + pc.y) / 3.0);
+        if winding(rings, centroid) != 0 {
+            // spade's faces are counter-clockwise.
+            tris.push([index(a.fix()), index(b.fix()), index(c.fix())]);
+        }
+    }
+    Ok(tris)
+}
+
+/// Triangulates one simple polygon.
+pub fn triangulate_polygon(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    triangulate_rings(&[poly])
+}
+
+/// Signed area of triangle `abc` (positive when counter-clockwise).
+pub fn triangle_area(a: Point, b: Point, c: Point) -> f64 {
+    0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::signed_area;
+
+    #[test]
+    fn l_shape_is_covered_exactly() {
+        let poly: Vec<Point> = [(0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)]
+            .iter()
+            .map(|&(x, y)| Point::new(x, y))
+            .collect();
+        let tris = triangulate_polygon(&poly).unwrap();
+        assert_eq!(tris.len(), poly.len() - 2);
+        let area: f64 = tris.iter().map(|t| triangle_area(poly[t[0] as usize], poly[t[1] as usize], poly[t[2] as usize])).sum();
+        assert!((area - signed_area(&poly)).abs() < 1e-12);
+        assert!(tris.iter().all(|t| triangle_area(poly[t[0] as usize], poly[t[1] as usize], poly[t[2] as usize]) > 0.0));
+    }
+
+    #[test]
+    fn holes_are_left_out() {
+        let outer: Vec<Point> = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        let hole: Vec<Point> = [(1.0, 1.0), (1.0, 3.0), (3.0, 3.0), (3.0, 1.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        let tris = triangulate_rings(&[&outer, &hole]).unwrap();
+        let pts: Vec<Point> = outer.iter().chain(&hole).copied().collect();
+        let area: f64 = tris.iter().map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize])).sum();
+        assert!((area - 12.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn crossing_edges_are_an_error() {
+        let bow: Vec<Point> = [(0.0, 0.0), (2.0, 2.0), (2.0, 0.0), (0.0, 2.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        assert_eq!(triangulate_polygon(&bow), Err(TriangulateError::Crossing));
+    }
+}
