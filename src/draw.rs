@@ -89,3 +89,57 @@ pub fn template_sheet(templates: &Templates, chars: &str) -> Result<String> {
     svg.push_str("</svg>\n");
     Ok(svg)
 }
+
+/// A sheet showing how glyphs were cut: per character the glyph with its strokes in colour, its
+/// skeleton (thin black), the registered medians (dashed), the outline samples coloured by the
+/// stroke they were given to (grey: none), and the template beside it.
+pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String {
+    let rows = results.len().max(1);
+    let (w, h) = (2.0 * CELL, rows as f64 * CELL + 24.0);
+    let mut svg = format!(r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#);
+    svg.push_str(r#"<defs><marker id="arrow" markerWidth="6" markerHeight="6" refX="5" refY="3" orient="auto"><path d="M0,0 L6,3 L0,6 z"/></marker></defs>"#);
+    let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
+    for (row, r) in results.iter().enumerate() {
+        let (ox, oy) = (0.0, row as f64 * CELL);
+        let _ = writeln!(svg, r##"<rect x="{ox}" y="{oy}" width="{CELL}" height="{CELL}" fill="white" stroke="#ccc"/>"##);
+        if let Some(o) = &r.outline {
+            let mut d = String::new();
+            for c in &o.contours {
+                d.push('M');
+                d.push_str(&poly_points(c, ox, oy));
+                d.push('Z');
+            }
+            let _ = writeln!(svg, r##"<path d="{d}" fill="#ddd" stroke="#999" stroke-width="0.6"/>"##);
+        }
+        match &r.result {
+            Ok(dec) => {
+                for (i, s) in dec.strokes.iter().enumerate() {
+                    let c = stroke_colour(i);
+                    let _ = writeln!(svg, r#"<polygon points="{}" fill="{c}" fill-opacity="0.3" stroke="{c}" stroke-width="1"/>"#, poly_points(s, ox, oy));
+                }
+                for (p, l) in &dec.labels {
+                    let (x, y) = px(*p, ox, oy);
+                    let c = l.map(|s| stroke_colour(s as usize)).unwrap_or_else(|| "#888".into());
+                    let _ = writeln!(svg, r#"<circle cx="{x:.1}" cy="{y:.1}" r="0.9" fill="{c}"/>"#);
+                }
+                for b in &dec.skeleton.branches {
+                    let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="black" stroke-width="0.7"/>"#, poly_points(b, ox, oy));
+                }
+                for m in &dec.medians {
+                    let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="black" stroke-width="1" stroke-dasharray="3,2" marker-end="url(#arrow)"/>"#, poly_points(m, ox, oy));
+                }
+                let kinds: Vec<&str> = dec.warnings.iter().map(|w| w.kind()).collect();
+                let _ = writeln!(svg, r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{} IoU {:.3} {}</text>"#, ox + 4.0, oy + 14.0, r.ch, dec.iou, kinds.join(", "));
+            }
+            Err(e) => {
+                let _ = writeln!(svg, r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{}: {e}</text>"#, ox + 4.0, oy + 14.0, r.ch);
+            }
+        }
+        if let Some(t) = &r.template {
+            draw_template(&mut svg, t, CELL, oy);
+        }
+    }
+    let _ = writeln!(svg, r#"<text x="4" y="{:.0}" font-size="12" font-family="sans-serif">left: glyph (grey), strokes found, skeleton, registered medians (dashed), outline samples by stroke · right: template</text>"#, h - 8.0);
+    svg.push_str("</svg>\n");
+    svg
+}

@@ -47,6 +47,17 @@ enum Command {
         #[command(subcommand)]
         what: BenchWhat,
     },
+    /// Draw how a font's glyphs are cut into the template's strokes.
+    Decompose {
+        /// Input font: PATH or PATH#N.
+        font: String,
+        /// The characters to draw.
+        #[arg(long)]
+        chars: String,
+        /// Output SVG file.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
     /// Compare two fonts glyph by glyph: geometric IoU of their outlines (exact, no raster).
     Compare {
         /// First font (its units are the frame of comparison).
@@ -84,6 +95,33 @@ enum TemplatesAction {
 
 #[derive(Subcommand)]
 enum BenchWhat {
+    /// Time CPD on one glyph's registration problem and dump the points (for scripts/bench-cpd.py).
+    Cpd {
+        /// The font.
+        font: String,
+        /// The character.
+        #[arg(long, default_value = "永")]
+        ch: char,
+        /// Folder to write X.txt and Y.txt into.
+        #[arg(long, default_value = "target/bench/cpd")]
+        dump: PathBuf,
+        #[arg(long, default_value_t = 50)]
+        iterations: usize,
+        #[arg(long, default_value_t = 21)]
+        repeats: usize,
+    },
+    /// Decompose every GB2312 hanzi of a font: fidelity, warnings, per-stage times.
+    Decompose {
+        /// The font.
+        font: String,
+        /// The font is AR PL KaitiM GB (the template's own): also compare each stroke with its
+        /// template stroke.
+        #[arg(long)]
+        truth: bool,
+        /// Only the first N hanzi (for a quick look).
+        #[arg(long)]
+        limit: Option<usize>,
+    },
     /// Template size, load time, union IoU against AR PL KaitiM GB; build time with --data.
     Templates {
         /// The full AR PL KaitiM GB font (gkai00mp.ttf).
@@ -134,8 +172,30 @@ fn run(cli: Cli) -> zimorph::Result<()> {
             zimorph::atomic::check_output(&output, &[])?;
             zimorph::atomic::write_atomic(&output, svg.as_bytes())?;
         }
+        Command::Bench { what: BenchWhat::Cpd { font, ch, dump, iterations, repeats } } => {
+            print!("{}", zimorph::bench::cpd(&font, ch, &dump, iterations, repeats)?);
+        }
+        Command::Bench { what: BenchWhat::Decompose { font, truth, limit } } => {
+            print!("{}", zimorph::bench::decompose(&font, truth, limit)?);
+        }
         Command::Bench { what: BenchWhat::Templates { kaiti, data } } => {
             print!("{}", zimorph::bench::templates(&kaiti, data.as_deref())?);
+        }
+        Command::Decompose { font, chars, output } => {
+            let file = zimorph::input::FontFile::open(&font)?;
+            zimorph::atomic::check_output(&output, &[&file.spec.path])?;
+            let f = zimorph::input::Font::parse(&file)?;
+            let placement = zimorph::placement::Placement::estimate(&f);
+            let templates = zimorph::template::Templates::embedded()?;
+            let list: Vec<char> = chars.chars().filter(|c| !c.is_whitespace()).collect();
+            let results = zimorph::decompose::decompose_chars(&f, &placement, templates, &list, &Default::default());
+            for r in &results {
+                match &r.result {
+                    Ok(d) => eprintln!("{}: {} strokes, IoU {:.4}, {} warning(s)", r.ch, d.strokes.len(), d.iou, d.warnings.len()),
+                    Err(e) => eprintln!("{}: not decomposed: {e}", r.ch),
+                }
+            }
+            zimorph::atomic::write_atomic(&output, zimorph::draw::decomposition_sheet(&results).as_bytes())?;
         }
         Command::Compare { a, b, charset, worst } => {
             use zimorph::charset::Class;

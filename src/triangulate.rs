@@ -51,8 +51,9 @@ pub fn winding(rings: &[&[Point]], p: Point) -> i32 {
     w
 }
 
-/// Triangulates the region enclosed by `rings` (non-zero rule). Edges of the rings are
-/// constraints; the rings must not cross each other or themselves and must not share points.
+/// Triangulates the region enclosed by `rings`. Edges of the rings are constraints; the rings
+/// must be simple, must not cross or touch each other, and must not be nested with the same
+/// orientation (then parity and the non-zero rule agree, and parity is what is used).
 pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, TriangulateError> {
     let mut vertices = Vec::new();
     let mut edges = Vec::new();
@@ -80,14 +81,35 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
         return Err(TriangulateError::Duplicate);
     }
     let index = |h: FixedVertexHandle| cdt.vertex(h).data().index;
+    // Inside or outside, by parity: a flood fill from the outer face that flips at every
+    // constraint edge (the rings are simple and do not overlap, so parity is the non-zero rule).
+    let faces = cdt.num_all_faces();
+    let mut inside: Vec<Option<bool>> = vec![None; faces];
+    let outer = cdt.outer_face();
+    inside[outer.fix().index()] = Some(false);
+    let mut stack = vec![outer.fix()];
+    while let Some(f) = stack.pop() {
+        let here = inside[f.index()].unwrap_or(false);
+        let face = cdt.face(f);
+        // Edges seen from this face (hull edges in whichever direction has this face on its side).
+        let edges: Vec<_> = if let Some(inner) = face.as_inner() {
+            inner.adjacent_edges().to_vec()
+        } else {
+            cdt.convex_hull().map(|e| if e.face().fix() == f { e } else { e.rev() }).collect()
+        };
+        for e in edges {
+            let other = e.rev().face().fix();
+            if inside[other.index()].is_none() {
+                let flip = cdt.is_constraint_edge(e.as_undirected().fix());
+                inside[other.index()] = Some(here ^ flip);
+                stack.push(other);
+            }
+        }
+    }
     let mut tris = Vec::new();
     for face in cdt.inner_faces() {
-        let [a, b, c] = face.vertices();
-        let pa = a.position();
-        let pb = b.position();
-        let pc = c.position();
-        let centroid = Point::new((pa.x + pb.x + pc.x) / 3.0, (pa.y + pb.y + pc.y) / 3.0);
-        if winding(rings, centroid) != 0 {
+        if inside[face.fix().index()] == Some(true) {
+            let [a, b, c] = face.vertices();
             // spade's faces are counter-clockwise.
             tris.push([index(a.fix()), index(b.fix()), index(c.fix())]);
         }

@@ -1,0 +1,413 @@
+//! Coherent Point Drift (Myronenko & Song, "Point Set Registration: Coherent Point Drift",
+//! IEEE TPAMI 2010), affine and non-rigid, for small 2-D point sets.
+//!
+//! The moving set Y (M points, the template) is fitted to the fixed set X (N points, the glyph)
+//! as the centroids of a Gaussian mixture with a uniform outlier component of weight `w`.
+//! E-step (paper eq. 7): P[m,n] = exp(−‖x_n − T(y_m)‖²/2σ²) / (Σ_k exp(−‖x_n − T(y_k)‖²/2σ²) + c),
+//! c = 2πσ² · w/(1−w) · M/N. M-steps: affine (Fig. 3: B = (X̂ᵀPᵀŶ)(Ŷᵀd(P1)Ŷ)⁻¹, t = μx − Bμy),
+//! non-rigid (Fig. 4: (G + λσ²d(P1)⁻¹)W = d(P1)⁻¹PX − Y, T = Y + GW, with the Gaussian kernel
+//! G[i,j] = exp(−‖y_i − y_j‖²/2β²)).
+//!
+//! Both sets are normalised together (zero mean, unit variance of X), so β and λ mean the same
+//! for any font size; results are mapped back. Two speed-ups keep a glyph to milliseconds:
+//! responsibilities below exp(−15) are not computed (most pairs, once σ shrinks), and the
+//! non-rigid solve uses the kernel's leading eigenvectors (G ≈ QΛQᵀ, the paper's §5 low-rank
+//! approximation) with the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
+
+use kurbo::{Point, Vec2};
+use nalgebra::{DMatrix, Matrix2, SymmetricEigen};
+
+/// Registration parameters (the Matlab defaults are β = 2, λ = 3, w = 0.1, tol = 1e-5).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CpdParams {
+    /// Outlier weight in [0, 1).
+    pub w: f64,
+    /// Kernel width (non-rigid), in normalised units.
+    pub beta: f64,
+    /// Regularisation weight (non-rigid): larger is smoother.
+    pub lambda: f64,
+    pub max_iterations: usize,
+    /// Stop when the relative change of the objective falls below this.
+    pub tolerance: f64,
+    /// Eigenvectors kept for the low-rank kernel (non-rigid); at most M.
+    pub rank: usize,
+    /// Initial σ² in normalised units; `None` is the paper's choice, the mean squared distance
+    /// of all pairs. When the sets are already roughly aligned (as placement makes them), that
+    /// choice makes the first responsibilities almost uniform and an affine fit can collapse;
+    /// a σ² of the expected misalignment avoids it.
+    pub sigma2: Option<f64>,
+}
+
+impl Default for CpdParams {
+    fn default() -> Self {
+        CpdParams { w: 0.1, beta: 2.0, lambda: 3.0, max_iterations: 60, tolerance: 1e-5, rank: 40, sigma2: None }
+    }
+}
+
+/// What a registration ended with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CpdStats {
+    pub iterations: usize,
+    pub converged: bool,
+    /// Final σ², in squared input units.
+    pub sigma2: f64,
+}
+
+/// An affine map found by [`affine`]: x ≈ B·y + t.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Affine2 {
+    pub b: Matrix2<f64>,
+    pub t: Vec2,
+}
+
+impl Affine2 {
+    pub fn apply(&self, p: Point) -> Point {
+        let v = self.b * nalgebra::Vector2::new(p.x, p.y);
+        Point::new(v.x + self.t.x, v.y + self.t.y)
+    }
+}
+
+/// A smooth displacement field found by [`nonrigid`]: T(z) = z + Σ_m g(z, y_m)·W_m (normalised
+/// coordinates inside). Defined everywhere, so it can carry any point near Y, not just Y.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deformation {
+    centre: Vec2,
+    scale: f64,
+    beta: f64,
+    /// Y in normalised coordinates.
+    y: Vec<Vec2>,
+    w: Vec<Vec2>,
+}
+
+impl Deformation {
+    /// Moves a point by the field.
+    pub fn apply(&self, p: Point) -> Point {
+        let z = (p.to_vec2() - self.centre) / self.scale;
+        let k = -0.5 / (self.beta * self.beta);
+        let mut d = Vec2::ZERO;
+        for (y, w) in self.y.iter().zip(&self.w) {
+            let g = (k * (z - *y).hypot2()).exp();
+            d += *w * g;
+        }
+        ((z + d) * self.scale + self.centre).to_point()
+    }
+
+    /// The identity field.
+    pub fn identity() -> Self {
+        Deformation { centre: Vec2::ZERO, scale: 1.0, beta: 1.0, y: Vec::new(), w: Vec::new() }
+    }
+}
+
+fn normalisation(x: &[Point]) -> (Vec2, f64) {
+    let n = x.len().max(1) as f64;
+    let c = x.iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / n;
+    let var = x.iter().map(|p| (p.to_vec2() - c).hypot2()).sum::<f64>() / n;
+    (c, var.sqrt().max(1e-9))
+}
+
+/// e^x for −700 < x ≤ 0, to about 1e-8 relative: 2^i·2^f, i the nearest integer, with the
+/// degree-6 Taylor polynomial of 2^f on [−½, ½]. The E-step spends most of its time in exp.
+#[inline]
+pub fn fast_exp(x: f64) -> f64 {
+    let t = x * std::f64::consts::LOG2_E;
+    let i = t.round();
+    let f = t - i;
+    // 2^f on [−½, ½].
+    let p = 1.0
+        + f * (0.693_147_180_559_945_3
+            + f * (0.240_226_506_959_100_7
+                + f * (0.055_504_108_664_821_58
+                    + f * (0.009_618_129_107_628_477 + f * (0.001_333_355_814_642_844 + f * 0.000_154_035_303_933_816_1)))));
+    f64::from_bits(((i as i64 + 1023) as u64) << 52) * p
+}
+
+/// Responsibilities (E-step), dense: P is M×N row-major (row m: the posterior of centroid m for
+/// every x_n), with P1 (row sums), Pt1 (column sums) and the negative log-likelihood.
+struct Posterior {
+    p: Vec<f64>,
+    n: usize,
+    p1: Vec<f64>,
+    pt1: Vec<f64>,
+    np: f64,
+    objective: f64,
+}
+
+impl Posterior {
+    fn row(&self, m: usize) -> &[f64] {
+        &self.p[m * self.n..(m + 1) * self.n]
+    }
+}
+
+fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64) -> Posterior {
+    let (n, m) = (x.len(), ty.len());
+    let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
+    let k = -0.5 / sigma2;
+    let cutoff = 30.0 * sigma2; // below exp(−15)
+    let mut p = vec![0.0; m * n];
+    let mut denom = vec![c; n];
+    for (i, ym) in ty.iter().enumerate() {
+        let row = &mut p[i * n..(i + 1) * n];
+        for (j, xn) in x.iter().enumerate() {
+            let d2 = (*xn - *ym).hypot2();
+            if d2 < cutoff {
+                let g = fast_exp(k * d2);
+                row[j] = g;
+                denom[j] += g;
+            }
+        }
+    }
+    let inv: Vec<f64> = denom.iter().map(|d| 1.0 / d).collect();
+    let mut p1 = vec![0.0; m];
+    let mut pt1 = vec![0.0; n];
+    for i in 0..m {
+        let row = &mut p[i * n..(i + 1) * n];
+        let mut s = 0.0;
+        for j in 0..n {
+            let v = row[j] * inv[j];
+            row[j] = v;
+            s += v;
+            pt1[j] += v;
+        }
+        p1[i] = s;
+    }
+    let objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
+    let np = p1.iter().sum::<f64>();
+    Posterior { p, n, p1, pt1, np, objective }
+}
+
+fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
+    let mut s = 0.0;
+    for a in x {
+        for b in y {
+            s += (*a - *b).hypot2();
+        }
+    }
+    (s / (2.0 * x.len() as f64 * y.len() as f64)).max(1e-8)
+}
+
+/// Affine registration: the B, t that best map `y` onto `x`.
+pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStats) {
+    let identity = Affine2 { b: Matrix2::identity(), t: Vec2::ZERO };
+    if x.len() < 3 || y.len() < 3 {
+        return (identity, CpdStats { iterations: 0, converged: false, sigma2: 0.0 });
+    }
+    let (c, s) = normalisation(x);
+    let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let ys: Vec<Vec2> = y.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let mut b = Matrix2::identity();
+    let mut t = Vec2::ZERO;
+    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
+    let mut prev = f64::INFINITY;
+    let mut stats = CpdStats { iterations: 0, converged: false, sigma2 };
+    for it in 0..params.max_iterations {
+        let ty: Vec<Vec2> = ys.iter().map(|v| mat_vec(&b, *v) + t).collect();
+        let post = e_step(&xs, &ty, sigma2, params.w);
+        stats.iterations = it + 1;
+        if post.np < 1e-9 {
+            break;
+        }
+        let objective = post.objective + post.np * sigma2.ln();
+        // M-step (affine).
+        let mu_x = xs.iter().zip(&post.pt1).fold(Vec2::ZERO, |a, (v, p)| a + *v * *p) / post.np;
+        let mu_y = ys.iter().zip(&post.p1).fold(Vec2::ZERO, |a, (v, p)| a + *v * *p) / post.np;
+        let mut a = Matrix2::zeros(); // X̂ᵀPᵀŶ = Σ_m (Σ_n P[m,n] x̂_n) ŷ_mᵀ
+        for i in 0..ys.len() {
+            let yh = ys[i] - mu_y;
+            let px = post.row(i).iter().zip(&xs).fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p) - mu_x * post.p1[i];
+            a += Matrix2::new(px.x * yh.x, px.x * yh.y, px.y * yh.x, px.y * yh.y);
+        }
+        let mut yy = Matrix2::zeros(); // Ŷᵀd(P1)Ŷ
+        for (i, v) in ys.iter().enumerate() {
+            let yh = *v - mu_y;
+            yy += Matrix2::new(yh.x * yh.x, yh.x * yh.y, yh.y * yh.x, yh.y * yh.y) * post.p1[i];
+        }
+        let Some(inv) = yy.try_inverse() else { break };
+        b = a * inv;
+        t = mu_x - mat_vec(&b, mu_y);
+        let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| (*v - mu_x).hypot2() * p).sum();
+        let tr = (a * b.transpose()).trace();
+        sigma2 = ((xx - tr) / (2.0 * post.np)).abs().max(1e-10);
+        stats.sigma2 = sigma2 * s * s;
+        if (prev - objective).abs() / objective.abs().max(1e-12) < params.tolerance {
+            stats.converged = true;
+            break;
+        }
+        prev = objective;
+    }
+    // Back to input units: x = s·(B·(y − c)/s + t) + c = B·y + (s·t + c − B·c).
+    let t_out = t * s + c - mat_vec(&b, c);
+    (Affine2 { b, t: t_out }, stats)
+}
+
+fn mat_vec(b: &Matrix2<f64>, v: Vec2) -> Vec2 {
+    Vec2::new(b[(0, 0)] * v.x + b[(0, 1)] * v.y, b[(1, 0)] * v.x + b[(1, 1)] * v.y)
+}
+
+/// Non-rigid registration of `y` onto `x`. Returns the displacement field and the moved `y`.
+pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, Vec<Point>, CpdStats) {
+    let m = y.len();
+    if x.len() < 3 || m < 3 {
+        return (Deformation::identity(), y.to_vec(), CpdStats { iterations: 0, converged: false, sigma2: 0.0 });
+    }
+    let (c, s) = normalisation(x);
+    let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let ys: Vec<Vec2> = y.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let kb = -0.5 / (params.beta * params.beta);
+    let g = DMatrix::from_fn(m, m, |i, j| (kb * (ys[i] - ys[j]).hypot2()).exp());
+    // Low-rank kernel: leading eigenpairs.
+    let eig = SymmetricEigen::new(g.clone());
+    let mut order: Vec<usize> = (0..m).collect();
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let k = params.rank.clamp(1, m);
+    let q = DMatrix::from_fn(m, k, |i, j| eig.eigenvectors[(i, order[j])]);
+    let lam: Vec<f64> = order[..k].iter().map(|&j| eig.eigenvalues[j].max(1e-12)).collect();
+
+    let mut w = DMatrix::<f64>::zeros(m, 2);
+    let mut ty = ys.clone();
+    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
+    let mut prev = f64::INFINITY;
+    let mut stats = CpdStats { iterations: 0, converged: false, sigma2 };
+    for it in 0..params.max_iterations {
+        let post = e_step(&xs, &ty, sigma2, params.w);
+        stats.iterations = it + 1;
+        if post.np < 1e-9 {
+            break;
+        }
+        // Right-hand side: d(P1)⁻¹PX − Y, solved as (G + s·D⁻¹)W = R with D = d(P1), s = λσ².
+        // Multiply through by D: (D·G + s)W = PX − D·Y; with G ≈ QΛQᵀ and Woodbury:
+        // W = (1/s)[R' − D·Q(Λ⁻¹·s + QᵀD Q)⁻¹QᵀR'], R' = PX − D·Y.
+        let sl = params.lambda * sigma2;
+        let mut r = DMatrix::<f64>::zeros(m, 2);
+        let mut pxs = Vec::with_capacity(m);
+        for i in 0..m {
+            let px = post.row(i).iter().zip(&xs).fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p);
+            pxs.push(px);
+            let d = px - ys[i] * post.p1[i];
+            r[(i, 0)] = d.x;
+            r[(i, 1)] = d.y;
+        }
+        let dq = DMatrix::from_fn(m, k, |i, j| q[(i, j)] * post.p1[i]);
+        let mut inner = q.transpose() * &dq;
+        for j in 0..k {
+            inner[(j, j)] += sl / lam[j];
+        }
+        let qtr = q.transpose() * &r;
+        let Some(chol) = inner.cholesky() else { break };
+        let z = chol.solve(&qtr);
+        w = (r - dq * z) / sl;
+        // T = Y + G·W with the low-rank G.
+        let mut qtw = q.transpose() * &w;
+        for j in 0..k {
+            qtw[(j, 0)] *= lam[j];
+            qtw[(j, 1)] *= lam[j];
+        }
+        let gw = &q * qtw;
+        for i in 0..m {
+            ty[i] = ys[i] + Vec2::new(gw[(i, 0)], gw[(i, 1)]);
+        }
+        // σ² update (Fig. 4).
+        let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| v.hypot2() * p).sum();
+        let mut pxt = 0.0;
+        let mut tt = 0.0;
+        for i in 0..m {
+            pxt += pxs[i].dot(ty[i]);
+            tt += post.p1[i] * ty[i].hypot2();
+        }
+        sigma2 = ((xx - 2.0 * pxt + tt) / (2.0 * post.np)).abs().max(1e-10);
+        stats.sigma2 = sigma2 * s * s;
+        let objective = post.objective + post.np * sigma2.ln();
+        if (prev - objective).abs() / objective.abs().max(1e-12) < params.tolerance {
+            stats.converged = true;
+            break;
+        }
+        prev = objective;
+    }
+    // The iterations used the low-rank kernel; for the field to reproduce T exactly at Y with
+    // the exact kernel, re-solve G·W' = T − Y once (a tiny ridge keeps G positive definite).
+    let disp = DMatrix::from_fn(m, 2, |i, c| if c == 0 { ty[i].x - ys[i].x } else { ty[i].y - ys[i].y });
+    let mut greg = g;
+    for i in 0..m {
+        greg[(i, i)] += 1e-8;
+    }
+    let w_exact = greg.cholesky().map(|ch| ch.solve(&disp)).unwrap_or(w);
+    let moved: Vec<Point> = ty.iter().map(|v| (*v * s + c).to_point()).collect();
+    let def = Deformation {
+        centre: c,
+        scale: s,
+        beta: params.beta,
+        y: ys,
+        w: (0..m).map(|i| Vec2::new(w_exact[(i, 0)], w_exact[(i, 1)])).collect(),
+    };
+    (def, moved, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic, non-repetitive cloud of n² points in about [0, 320]² (a regular grid
+    /// would nearly match itself shifted by a cell).
+    fn grid(n: usize) -> Vec<Point> {
+        (0..(n * n) as u64)
+            .map(|k| {
+                let h = (k.wrapping_mul(2654435761).wrapping_add(12345) >> 7) % 10007;
+                let g = (k.wrapping_mul(40503).wrapping_add(977) >> 3) % 10009;
+                Point::new(h as f64 * 0.032, g as f64 * 0.032)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fast_exp_is_accurate() {
+        for k in 0..2000 {
+            let x = -(k as f64) * 0.0173;
+            let (a, b) = (fast_exp(x), x.exp());
+            assert!(((a - b) / b).abs() < 1e-6, "exp({x}): {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn recovers_a_known_affine_map() {
+        let y = grid(8);
+        let truth = Affine2 { b: Matrix2::new(1.15, 0.2, -0.1, 0.9), t: Vec2::new(30.0, -12.0) };
+        let x: Vec<Point> = y.iter().map(|p| truth.apply(*p)).collect();
+        let (a, stats) = affine(&x, &y, &CpdParams::default());
+        assert!(stats.converged, "{stats:?}");
+        for p in &y {
+            assert!((a.apply(*p) - truth.apply(*p)).hypot() < 0.05, "{:?} vs {:?}", a, truth);
+        }
+    }
+
+    #[test]
+    fn recovers_a_smooth_deformation() {
+        let y = grid(9);
+        let warp = |p: Point| Point::new(p.x + 12.0 * (p.y / 90.0).sin(), p.y + 10.0 * (p.x / 110.0).cos());
+        let x: Vec<Point> = y.iter().map(|p| warp(*p)).collect();
+        let (def, moved, _) = nonrigid(&x, &y, &CpdParams::default());
+        let err = moved.iter().zip(&x).map(|(a, b)| (*a - *b).hypot()).fold(0.0, f64::max);
+        assert!(err < 2.0, "max error {err}");
+        // The field reproduces the moved points and interpolates between them.
+        for (p, q) in y.iter().zip(&moved) {
+            assert!((def.apply(*p) - *q).hypot() < 1e-3);
+        }
+        let mid = Point::new(100.0, 100.0);
+        assert!((def.apply(mid) - warp(mid)).hypot() < 3.0);
+    }
+
+    #[test]
+    fn tolerates_outliers() {
+        let y = grid(8);
+        let truth = Affine2 { b: Matrix2::new(0.95, -0.1, 0.12, 1.05), t: Vec2::new(-20.0, 15.0) };
+        let mut x: Vec<Point> = y.iter().map(|p| truth.apply(*p)).collect();
+        // 20 % clutter scattered over the shape's own area (as skeleton spurs are).
+        for k in 0..13u64 {
+            let h = k.wrapping_mul(2654435761) % 1000;
+            let g = k.wrapping_mul(40503) % 1000;
+            x.push(Point::new(-30.0 + 0.33 * h as f64, -30.0 + 0.33 * g as f64));
+        }
+        let params = CpdParams { w: 0.2, ..CpdParams::default() };
+        let (a, _) = affine(&x, &y, &params);
+        let err = y.iter().map(|p| (a.apply(*p) - truth.apply(*p)).hypot()).fold(0.0, f64::max);
+        assert!(err < 3.0, "max error {err}");
+    }
+}

@@ -1,0 +1,428 @@
+//! Correspondence (paper §2.2): cutting a glyph into the template's strokes.
+//!
+//! 1. *Stroke extraction.* The template's medians are registered to the glyph's skeleton with
+//!    CPD, affine then non-rigid. The non-rigid field is smooth and defined everywhere, so it
+//!    carries the template's whole stroke outlines (hidden parts included) into the glyph.
+//! 2. *Cutting.* Every outline sample of the glyph is labelled with the carried stroke whose
+//!    boundary is nearest and faces the same way (normals agreeing), so crossings are cut by
+//!    direction, not by distance alone.
+//! 3. *Stroke registration.* Each visible key point is snapped to the nearest sample of its own
+//!    stroke's part of the outline, and the samples between two snapped key points are placed
+//!    evenly along the real outline between them; hidden points stay where the field put them.
+//!
+//! The result has one polygon per template stroke with exactly the template's vertex count, so
+//! two fonts decomposed against the same template are compatible by construction.
+
+use crate::cpd::{self, CpdParams};
+use crate::geometry::{iou, signed_area, Polygon};
+use crate::outline::{resample_ring, Outline};
+use crate::skeleton::{skeleton, Skeleton};
+use crate::template::Template;
+use crate::template_build::is_simple;
+use kurbo::{Point, Vec2};
+
+/// Outline sample spacing for cutting and snapping.
+const SAMPLE_STEP: f64 = 2.0;
+/// At most this many points of each set go into the character-level registration.
+const MAX_SKELETON_POINTS: usize = 220;
+const MAX_MEDIAN_POINTS: usize = 110;
+/// A visible point is snapped only to outline within this distance (template units).
+const SNAP_DISTANCE: f64 = 40.0;
+
+/// Something a user should know about a decomposition.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Warning {
+    /// A registration stopped at its iteration limit.
+    NotConverged { stage: &'static str },
+    /// A stroke's polygon came out with (almost) no area.
+    StrokeCollapsed { stroke: usize },
+    /// A stroke's polygon crosses itself; the stroke was kept as the field carried it.
+    SelfIntersecting { stroke: usize },
+    /// A stroke found no part of the outline facing its own way.
+    StrokeNotFound { stroke: usize },
+}
+
+impl Warning {
+    /// A short name for counting warnings by kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Warning::NotConverged { .. } => "registration not converged",
+            Warning::StrokeCollapsed { .. } => "stroke collapsed",
+            Warning::SelfIntersecting { .. } => "stroke self-intersects",
+            Warning::StrokeNotFound { .. } => "stroke not found on the outline",
+        }
+    }
+}
+
+/// Why a glyph could not be decomposed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DecomposeError {
+    #[error("the glyph is empty")]
+    EmptyGlyph,
+    #[error("no skeleton could be found in the glyph")]
+    NoSkeleton,
+}
+
+/// A glyph cut into the template's strokes, in the template box.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Decomposition {
+    /// One polygon per template stroke, with the template stroke's vertex count.
+    pub strokes: Vec<Polygon>,
+    /// IoU of the union of `strokes` against the glyph.
+    pub iou: f64,
+    pub warnings: Vec<Warning>,
+    /// What it was registered against, for drawings.
+    pub skeleton: Skeleton,
+    /// The template's medians after registration.
+    pub medians: Vec<Vec<Point>>,
+    /// The glyph's outline samples and the stroke each was given to.
+    pub labels: Vec<(Point, Option<u16>)>,
+    /// Seconds spent in: skeleton, affine registration, non-rigid registration, stroke fitting.
+    pub timings: [f64; 4],
+}
+
+/// Parameters of the two registrations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DecomposeParams {
+    pub affine: CpdParams,
+    pub nonrigid: CpdParams,
+}
+
+impl Default for DecomposeParams {
+    fn default() -> Self {
+        DecomposeParams {
+            // Placement has aligned the ink boxes: start at a misalignment of ~0.3 (about 75
+            // template units), not at the spread of the whole character.
+            affine: CpdParams { w: 0.1, max_iterations: 50, tolerance: 1e-5, sigma2: Some(0.09), ..CpdParams::default() },
+            nonrigid: CpdParams { w: 0.1, beta: 1.0, lambda: 2.0, max_iterations: 60, tolerance: 1e-5, rank: 40, sigma2: Some(0.03) },
+        }
+    }
+}
+
+fn thin<T: Clone>(v: &[T], max: usize) -> Vec<T> {
+    let step = v.len().div_ceil(max).max(1);
+    v.iter().step_by(step).cloned().collect()
+}
+
+/// Outline samples with their contour, arc position and outward normal.
+struct Samples {
+    pts: Vec<Point>,
+    normal: Vec<Vec2>,
+    contour: Vec<usize>,
+    arc: Vec<f64>,
+    /// Per contour: first sample index, sample count, length.
+    rings: Vec<(usize, usize, f64)>,
+}
+
+impl Samples {
+    fn new(outline: &Outline) -> Samples {
+        let mut s = Samples { pts: Vec::new(), normal: Vec::new(), contour: Vec::new(), arc: Vec::new(), rings: Vec::new() };
+        for (ci, c) in outline.contours.iter().enumerate() {
+            let ring = resample_ring(c, SAMPLE_STEP);
+            let n = ring.len();
+            let start = s.pts.len();
+            let mut len = 0.0;
+            for i in 0..n {
+                let (prev, next) = (ring[(i + n - 1) % n], ring[(i + 1) % n]);
+                let d = next - prev;
+                let l = d.hypot().max(1e-12);
+                s.pts.push(ring[i]);
+                s.normal.push(Vec2::new(d.y / l, -d.x / l));
+                s.contour.push(ci);
+                s.arc.push(len);
+                len += (next - ring[i]).hypot();
+            }
+            s.rings.push((start, n, len));
+        }
+        s
+    }
+
+    /// The point at arc length `a` (wrapped) along contour `c`.
+    fn at(&self, c: usize, a: f64) -> Point {
+        let (start, n, len) = self.rings[c];
+        let a = a.rem_euclid(len);
+        let arcs = &self.arc[start..start + n];
+        let i = arcs.partition_point(|&v| v <= a).clamp(1, n) - 1;
+        let next_arc = if i + 1 < n { arcs[i + 1] } else { len };
+        let f = if next_arc > arcs[i] { (a - arcs[i]) / (next_arc - arcs[i]) } else { 0.0 };
+        self.pts[start + i].lerp(self.pts[start + (i + 1) % n], f)
+    }
+}
+
+/// Outward normals of a counter-clockwise polygon at its vertices.
+fn vertex_normals(poly: &[Point]) -> Vec<Vec2> {
+    let n = poly.len();
+    (0..n)
+        .map(|i| {
+            let d = poly[(i + 1) % n] - poly[(i + n - 1) % n];
+            let l = d.hypot().max(1e-12);
+            Vec2::new(d.y / l, -d.x / l)
+        })
+        .collect()
+}
+
+/// Distance from `p` to the boundary of a polygon, and the outward normal of the nearest edge.
+fn boundary_distance(poly: &[Point], p: Point) -> (f64, Vec2) {
+    let n = poly.len();
+    let mut best = (f64::INFINITY, Vec2::ZERO);
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let ab = b - a;
+        let l2 = ab.hypot2();
+        let t = if l2 > 0.0 { ((p - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let d = (p - a.lerp(b, t)).hypot2();
+        if d < best.0 {
+            let l = l2.sqrt().max(1e-12);
+            best = (d, Vec2::new(ab.y / l, -ab.x / l));
+        }
+    }
+    (best.0.sqrt(), best.1)
+}
+
+/// Maximal runs of consecutive visible vertices of a polygon, in order (cyclic). A polygon that
+/// is visible all round is one run that starts at vertex 0 and is marked closed.
+fn visible_runs(visible: &[bool]) -> Vec<(Vec<usize>, bool)> {
+    let n = visible.len();
+    if visible.iter().all(|&v| v) {
+        return vec![((0..n).collect(), true)];
+    }
+    let Some(start) = (0..n).find(|&i| !visible[i]) else { return Vec::new() };
+    let mut runs = Vec::new();
+    let mut cur = Vec::new();
+    for k in 1..=n {
+        let i = (start + k) % n;
+        if visible[i] {
+            cur.push(i);
+        } else if !cur.is_empty() {
+            runs.push((std::mem::take(&mut cur), false));
+        }
+    }
+    if !cur.is_empty() {
+        runs.push((cur, false));
+    }
+    runs
+}
+
+/// Indices (into `v`) of a longest strictly increasing subsequence.
+fn longest_increasing(v: &[f64]) -> Vec<usize> {
+    let n = v.len();
+    let mut len = vec![1usize; n];
+    let mut prev = vec![usize::MAX; n];
+    for i in 0..n {
+        for j in 0..i {
+            if v[j] < v[i] && len[j] + 1 > len[i] {
+                len[i] = len[j] + 1;
+                prev[i] = j;
+            }
+        }
+    }
+    let Some(mut i) = (0..n).max_by_key(|&i| (len[i], usize::MAX - i)) else { return Vec::new() };
+    let mut out = vec![i];
+    while prev[i] != usize::MAX {
+        i = prev[i];
+        out.push(i);
+    }
+    out.reverse();
+    out
+}
+
+/// Fits one visible run of a carried stroke polygon onto the real outline: its anchors (run ends
+/// and key points) are snapped, the ones in order along one contour are kept, and the points
+/// between kept anchors are spaced evenly along the outline; points outside the kept anchors
+/// are snapped one by one.
+fn fit_run(
+    run: &(Vec<usize>, bool),
+    carried: &[Point],
+    normals: &[Vec2],
+    key_points: &[u16],
+    samples: &Samples,
+    snap: &dyn Fn(Point, Vec2) -> Option<usize>,
+    out: &mut [Point],
+) {
+    let (idx, closed) = run;
+    let m = idx.len();
+    let is_key = |v: usize| key_points.binary_search(&(v as u16)).is_ok();
+    let mut anchors: Vec<(usize, usize)> = Vec::new(); // (position in run, sample)
+    for (k, &v) in idx.iter().enumerate() {
+        if is_key(v) || (!closed && (k == 0 || k + 1 == m)) {
+            if let Some(sm) = snap(carried[v], normals[v]) {
+                anchors.push((k, sm));
+            }
+        }
+    }
+    // Keep the anchors on the contour most of them found.
+    let Some(contour) = (0..samples.rings.len()).max_by_key(|&c| anchors.iter().filter(|a| samples.contour[a.1] == c).count()) else { return };
+    anchors.retain(|a| samples.contour[a.1] == contour);
+    if anchors.is_empty() {
+        return;
+    }
+    let len = samples.rings[contour].2;
+    let base = samples.arc[anchors[0].1];
+    let unwrapped: Vec<f64> = anchors.iter().map(|a| (samples.arc[a.1] - base).rem_euclid(len)).collect();
+    let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped).into_iter().map(|i| (anchors[i].0, unwrapped[i])).collect();
+    // Plausibility: the outline between the first and last kept anchors should be about as long
+    // as the carried run between them.
+    let carried_len = |a: usize, b: usize| -> f64 { (a..b).map(|k| (carried[idx[k + 1]] - carried[idx[k]]).hypot()).sum() };
+    if let (Some(f), Some(l)) = (keep.first(), keep.last()) {
+        if l.0 > f.0 {
+            let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
+            if !(0.4..=2.5).contains(&ratio) {
+                return;
+            }
+        }
+    }
+    for w in keep.windows(2) {
+        let ((ka, aa), (kb, ab)) = (w[0], w[1]);
+        let steps = kb - ka;
+        for j in 0..=steps {
+            out[idx[ka + j]] = samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+        }
+    }
+    if let [(k, a)] = keep[..] {
+        out[idx[k]] = samples.at(contour, base + a);
+    }
+    // A closed run also spans from its last kept anchor round to its first.
+    if *closed && keep.len() >= 2 {
+        let ((ka, aa), (kb, ab)) = (keep[keep.len() - 1], keep[0]);
+        let steps = m - ka + kb;
+        let ab = ab + len;
+        for j in 1..steps {
+            out[idx[(ka + j) % m]] = samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+        }
+        return;
+    }
+    // Points before the first and after the last kept anchor: one by one.
+    let (first, last) = (keep.first().map_or(m, |k| k.0), keep.last().map_or(0, |k| k.0));
+    for k in (0..first).chain(last + 1..m) {
+        let v = idx[k];
+        if let Some(sm) = snap(carried[v], normals[v]) {
+            out[v] = samples.pts[sm];
+        }
+    }
+}
+
+/// Cuts `outline` (a glyph in the template box) into the strokes of `template`.
+pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParams) -> Result<Decomposition, DecomposeError> {
+    if outline.is_empty() {
+        return Err(DecomposeError::EmptyGlyph);
+    }
+    let mut warnings = Vec::new();
+    let mut timings = [0.0; 4];
+    let mut clock = std::time::Instant::now();
+    let mut lap = |k: usize, timings: &mut [f64; 4]| {
+        timings[k] += clock.elapsed().as_secs_f64();
+        clock = std::time::Instant::now();
+    };
+    // 1. Register medians to the skeleton: affine, then non-rigid.
+    let skel = skeleton(outline);
+    lap(0, &mut timings);
+    if skel.points.len() < 3 {
+        return Err(DecomposeError::NoSkeleton);
+    }
+    let x: Vec<Point> = thin(&skel.points.iter().map(|p| p.0).collect::<Vec<_>>(), MAX_SKELETON_POINTS);
+    let all_median: Vec<Point> = template.strokes.iter().flat_map(|s| s.median.iter().copied()).collect();
+    let y = thin(&all_median, MAX_MEDIAN_POINTS);
+    let (aff, st) = cpd::affine(&x, &y, &params.affine);
+    if !st.converged {
+        warnings.push(Warning::NotConverged { stage: "affine" });
+    }
+    lap(1, &mut timings);
+    let ya: Vec<Point> = y.iter().map(|p| aff.apply(*p)).collect();
+    let (field, _, st) = cpd::nonrigid(&x, &ya, &params.nonrigid);
+    if !st.converged {
+        warnings.push(Warning::NotConverged { stage: "non-rigid" });
+    }
+    lap(2, &mut timings);
+    let carry = |p: Point| field.apply(aff.apply(p));
+    let medians: Vec<Vec<Point>> = template.strokes.iter().map(|s| s.median.iter().map(|p| carry(*p)).collect()).collect();
+    let carried: Vec<Polygon> = template.strokes.iter().map(|s| s.outline.iter().map(|p| carry(*p)).collect()).collect();
+
+    // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
+    //    the same way.
+    let samples = Samples::new(outline);
+    let boxes: Vec<kurbo::Rect> = carried
+        .iter()
+        .map(|p| {
+            let r = p.iter().fold(kurbo::Rect::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY), |r, q| {
+                kurbo::Rect::new(r.x0.min(q.x), r.y0.min(q.y), r.x1.max(q.x), r.y1.max(q.y))
+            });
+            r.inflate(SNAP_DISTANCE, SNAP_DISTANCE)
+        })
+        .collect();
+    let labels: Vec<Option<u16>> = samples
+        .pts
+        .iter()
+        .zip(&samples.normal)
+        .map(|(p, nrm)| {
+            let mut best: Option<(f64, u16)> = None;
+            for (s, poly) in carried.iter().enumerate() {
+                if !boxes[s].contains(*p) {
+                    continue;
+                }
+                let (d, n2) = boundary_distance(poly, *p);
+                let agree = nrm.dot(n2);
+                if agree < 0.3 || d > SNAP_DISTANCE {
+                    continue;
+                }
+                let cost = d + 10.0 * (1.0 - agree);
+                if best.is_none_or(|(c, _)| cost < c) {
+                    best = Some((cost, s as u16));
+                }
+            }
+            best.map(|b| b.1)
+        })
+        .collect();
+    let mut by_stroke: Vec<Vec<usize>> = vec![Vec::new(); template.strokes.len()];
+    for (i, l) in labels.iter().enumerate() {
+        if let Some(s) = l {
+            by_stroke[*s as usize].push(i);
+        }
+    }
+
+    // 3. Register each stroke to its part of the outline.
+    let mut strokes = Vec::with_capacity(template.strokes.len());
+    for (s, st) in template.strokes.iter().enumerate() {
+        let c = &carried[s];
+
+        if by_stroke[s].is_empty() {
+            warnings.push(Warning::StrokeNotFound { stroke: s });
+            strokes.push(c.clone());
+            continue;
+        }
+        let normals = vertex_normals(c);
+        // Snap a point to the stroke's own samples (normal-aware); returns the sample index.
+        let snap = |p: Point, nrm: Vec2| -> Option<usize> {
+            let mut best: Option<(f64, usize)> = None;
+            for &i in &by_stroke[s] {
+                let d = (samples.pts[i] - p).hypot();
+                let agree = samples.normal[i].dot(nrm);
+                if d > SNAP_DISTANCE || agree < 0.3 {
+                    continue;
+                }
+                let cost = d + 10.0 * (1.0 - agree);
+                if best.is_none_or(|(b, _)| cost < b) {
+                    best = Some((cost, i));
+                }
+            }
+            best.map(|b| b.1)
+        };
+        let mut out = c.clone();
+        for run in visible_runs(&st.visible) {
+            fit_run(&run, c, &normals, &st.key_points, &samples, &snap, &mut out);
+        }
+        let area = signed_area(&out);
+        if !is_simple(&out) || area <= 0.0 {
+            warnings.push(Warning::SelfIntersecting { stroke: s });
+            out = c.clone();
+        }
+        if signed_area(&out).abs() < 1.0 {
+            warnings.push(Warning::StrokeCollapsed { stroke: s });
+        }
+        strokes.push(out);
+    }
+    let fidelity = iou(&strokes, &outline.contours);
+    let labels = samples.pts.iter().copied().zip(labels).collect();
+    lap(3, &mut timings);
+    Ok(Decomposition { strokes, iou: fidelity, warnings, skeleton: skel, medians, labels, timings })
+}
