@@ -89,6 +89,8 @@ pub struct DecomposeParams {
     pub nonrigid: CpdParams,
 }
 
+
+
 impl Default for DecomposeParams {
     fn default() -> Self {
         DecomposeParams {
@@ -204,6 +206,39 @@ fn visible_runs(visible: &[bool]) -> Vec<(Vec<usize>, bool)> {
     runs
 }
 
+/// Moves each hidden run of a fitted polygon by the displacements (fitted − carried) of the
+/// visible points at its two ends, blended linearly along the run, so that the hidden part of a
+/// stroke stays attached to its visible parts.
+fn follow_hidden(carried: &[Point], fitted: &[Point], visible: &[bool]) -> Vec<Point> {
+    let n = carried.len();
+    let mut out = fitted.to_vec();
+    if visible.iter().all(|&v| v) || !visible.iter().any(|&v| v) {
+        return out;
+    }
+    let mut i = 0;
+    while i < n {
+        if visible[i] || !visible[(i + n - 1) % n] {
+            i += 1;
+            continue;
+        }
+        // A hidden run starts at i, after the visible vertex a.
+        let a = (i + n - 1) % n;
+        let mut len = 0;
+        while !visible[(i + len) % n] {
+            len += 1;
+        }
+        let b = (i + len) % n;
+        let (da, db) = (fitted[a] - carried[a], fitted[b] - carried[b]);
+        for k in 0..len {
+            let u = (k + 1) as f64 / (len + 1) as f64;
+            let v = (i + k) % n;
+            out[v] = carried[v] + da * (1.0 - u) + db * u;
+        }
+        i += len.max(1);
+    }
+    out
+}
+
 /// Indices (into `v`) of a longest strictly increasing subsequence.
 fn longest_increasing(v: &[f64]) -> Vec<usize> {
     let n = v.len();
@@ -292,14 +327,20 @@ fn fit_run(
         }
         return;
     }
-    // Points before the first and after the last kept anchor: one by one.
-    let (first, last) = (keep.first().map_or(m, |k| k.0), keep.last().map_or(0, |k| k.0));
-    for k in (0..first).chain(last + 1..m) {
-        let v = idx[k];
-        if let Some(sm) = snap(carried[v], normals[v]) {
-            out[v] = samples.pts[sm];
-        }
+    // Points before the first and after the last kept anchor continue along the contour with
+    // the carried spacing (monotone, so never onto one another).
+    let (Some(&(first, af)), Some(&(last, al))) = (keep.first(), keep.last()) else { return };
+    let mut a = al;
+    for k in last + 1..m {
+        a += (carried[idx[k]] - carried[idx[k - 1]]).hypot();
+        out[idx[k]] = samples.at(contour, base + a);
     }
+    let mut a = af;
+    for k in (0..first).rev() {
+        a -= (carried[idx[k + 1]] - carried[idx[k]]).hypot();
+        out[idx[k]] = samples.at(contour, base + a);
+    }
+    let _ = (snap, normals);
 }
 
 /// Cuts `outline` (a glyph in the template box) into the strokes of `template`.
@@ -407,13 +448,58 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
             }
             best.map(|b| b.1)
         };
-        let mut out = c.clone();
-        for run in visible_runs(&st.visible) {
-            fit_run(&run, c, &normals, &st.key_points, &samples, &snap, &mut out);
+        // Fit every visible run. If the result crosses itself, leave out the one run whose fit
+        // causes it; failing that, add runs one at a time, keeping those that stay simple.
+        let runs = visible_runs(&st.visible);
+        let fitted_runs: Vec<Vec<Point>> = runs
+            .iter()
+            .map(|run| {
+                let mut o = c.clone();
+                fit_run(run, c, &normals, &st.key_points, &samples, &snap, &mut o);
+                o
+            })
+            .collect();
+        let combine = |skip: Option<usize>| -> Vec<Point> {
+            let mut o = c.clone();
+            for (r, run) in runs.iter().enumerate() {
+                if Some(r) != skip {
+                    for &v in &run.0 {
+                        o[v] = fitted_runs[r][v];
+                    }
+                }
+            }
+            o
+        };
+        let ok = |p: &[Point]| is_simple(p) && signed_area(p) > 0.0;
+        let mut out = combine(None);
+        let mut reverted = false;
+        if !ok(&out) {
+            reverted = true;
+            match (0..runs.len()).map(|r| combine(Some(r))).find(|p| ok(p)) {
+                Some(p) => out = p,
+                None => {
+                    out = c.clone();
+                    for (r, run) in runs.iter().enumerate() {
+                        let mut trial = out.clone();
+                        for &v in &run.0 {
+                            trial[v] = fitted_runs[r][v];
+                        }
+                        if ok(&trial) {
+                            out = trial;
+                        }
+                    }
+                }
+            }
         }
-        let area = signed_area(&out);
-        if !is_simple(&out) || area <= 0.0 {
+        // Hidden runs follow the visible points at their ends.
+        let blended = follow_hidden(c, &out, &st.visible);
+        if is_simple(&blended) && signed_area(&blended) > 0.0 {
+            out = blended;
+        }
+        if reverted {
             warnings.push(Warning::SelfIntersecting { stroke: s });
+        }
+        if !is_simple(&out) || signed_area(&out) <= 0.0 {
             out = c.clone();
         }
         if signed_area(&out).abs() < 1.0 {
