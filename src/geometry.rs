@@ -42,6 +42,46 @@ pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     out
 }
 
+/// Evenly spaced points along an open polyline (both ends kept), at most `step` apart.
+pub fn resample_open(line: &[Point], step: f64) -> Vec<Point> {
+    let mut s = vec![0.0];
+    for w in line.windows(2) {
+        s.push(s[s.len() - 1] + (w[1] - w[0]).hypot());
+    }
+    let total = *s.last().unwrap_or(&0.0);
+    if line.len() < 2 || total <= 0.0 {
+        return line.iter().take(1).chain(line.last()).copied().collect();
+    }
+    let m = (total / step).ceil().max(1.0) as usize;
+    (0..=m)
+        .map(|k| {
+            let t = total * k as f64 / m as f64;
+            let i = s.partition_point(|&v| v <= t).clamp(1, line.len() - 1) - 1;
+            let seg = s[i + 1] - s[i];
+            line[i].lerp(line[i + 1], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 })
+        })
+        .collect()
+}
+
+/// A closed ring resampled to points about `step` apart along its length (at least 3).
+pub fn resample_closed(ring: &[Point], step: f64) -> Polygon {
+    let n = ring.len();
+    let mut s = vec![0.0];
+    for i in 0..n {
+        s.push(s[i] + (ring[(i + 1) % n] - ring[i]).hypot());
+    }
+    let total = s[n];
+    let m = ((total / step).round() as usize).max(3);
+    (0..m)
+        .map(|k| {
+            let t = total * k as f64 / m as f64;
+            let i = s.partition_point(|&v| v <= t).clamp(1, n) - 1;
+            let seg = s[i + 1] - s[i];
+            ring[i].lerp(ring[(i + 1) % n], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 })
+        })
+        .collect()
+}
+
 /// Signed area (shoelace): positive for counter-clockwise in y-up coordinates.
 pub fn signed_area(poly: &[Point]) -> f64 {
     let n = poly.len();

@@ -3,7 +3,7 @@
 //! font no longer matter: outer contours counter-clockwise, holes clockwise, the filled region
 //! always on the left), and resampled evenly.
 
-use crate::geometry::{flatten, union, Polygon};
+use crate::geometry::{flatten, resample_closed, union, Polygon};
 use kurbo::{Affine, BezPath, ParamCurveNearest, Point};
 
 /// Flattening tolerance in template units.
@@ -34,7 +34,7 @@ impl Outline {
 
     /// Every contour resampled to points about `step` apart (each contour keeps at least 3).
     pub fn resampled(&self, step: f64) -> Vec<Polygon> {
-        self.contours.iter().map(|c| resample_ring(c, step)).collect()
+        self.contours.iter().map(|c| resample_closed(c, step)).collect()
     }
 
     /// The nearest point on the outline to `p`, with the contour index, the edge index and the
@@ -72,21 +72,3 @@ pub struct OutlinePoint {
     pub normal: kurbo::Vec2,
 }
 
-/// A closed ring resampled to points about `step` apart along its length.
-pub fn resample_ring(ring: &[Point], step: f64) -> Polygon {
-    let n = ring.len();
-    let mut s = vec![0.0];
-    for i in 0..n {
-        s.push(s[i] + (ring[(i + 1) % n] - ring[i]).hypot());
-    }
-    let total = s[n];
-    let m = ((total / step).round() as usize).max(3);
-    (0..m)
-        .map(|k| {
-            let t = total * k as f64 / m as f64;
-            let i = s.partition_point(|&v| v <= t).clamp(1, n) - 1;
-            let seg = s[i + 1] - s[i];
-            ring[i].lerp(ring[(i + 1) % n], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 })
-        })
-        .collect()
-}

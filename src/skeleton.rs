@@ -229,25 +229,15 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     Skeleton { branches, points }
 }
 
-/// Points along a polyline about `step` apart (both ends kept), with unit tangents.
+/// Points along a polyline at most `step` apart (both ends kept), with unit tangents.
 pub fn sample_polyline(line: &[Point], step: f64) -> Vec<(Point, Vec2)> {
-    if line.len() == 1 {
-        return vec![(line[0], Vec2::ZERO)];
-    }
-    let mut s = vec![0.0];
-    for w in line.windows(2) {
-        s.push(s[s.len() - 1] + (w[1] - w[0]).hypot());
-    }
-    let total = s[s.len() - 1];
-    let m = ((total / step).round() as usize).max(1);
-    (0..=m)
-        .map(|k| {
-            let t = total * k as f64 / m as f64;
-            let i = s.partition_point(|&v| v <= t).clamp(1, line.len() - 1) - 1;
-            let seg = s[i + 1] - s[i];
-            let d = line[i + 1] - line[i];
+    let pts = crate::geometry::resample_open(line, step);
+    let n = pts.len();
+    (0..n)
+        .map(|i| {
+            let d = pts[(i + 1).min(n - 1)] - pts[i.saturating_sub(1)];
             let tangent = if d.hypot() > 1e-12 { d / d.hypot() } else { Vec2::ZERO };
-            (line[i].lerp(line[i + 1], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 }), tangent)
+            (pts[i], tangent)
         })
         .collect()
 }

@@ -15,7 +15,8 @@
 
 use crate::cpd::{self, CpdParams};
 use crate::geometry::{iou, signed_area, Polygon};
-use crate::outline::{resample_ring, Outline};
+use crate::geometry::resample_closed;
+use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
 use crate::template_build::is_simple;
@@ -121,7 +122,7 @@ impl Samples {
     fn new(outline: &Outline) -> Samples {
         let mut s = Samples { pts: Vec::new(), normal: Vec::new(), contour: Vec::new(), arc: Vec::new(), rings: Vec::new() };
         for (ci, c) in outline.contours.iter().enumerate() {
-            let ring = resample_ring(c, SAMPLE_STEP);
+            let ring = resample_closed(c, SAMPLE_STEP);
             let n = ring.len();
             let start = s.pts.len();
             let mut len = 0.0;
@@ -180,6 +181,90 @@ fn boundary_distance(poly: &[Point], p: Point) -> (f64, Vec2) {
         }
     }
     (best.0.sqrt(), best.1)
+}
+
+/// The polygon with every vertex that lies outside the glyph moved to the nearest outline sample.
+fn clamp_inside(poly: &[Point], outline: &Outline, grid: &SampleGrid, samples: &Samples) -> Vec<Point> {
+    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+    poly.iter()
+        .map(|&p| {
+            let Some(q) = grid.nearest(samples, p) else { return p };
+            // On the outline already (within a unit), or inside: stays.
+            if (q - p).hypot2() < 1.0 || crate::triangulate::winding(&rings, p) != 0 {
+                p
+            } else {
+                q
+            }
+        })
+        .collect()
+}
+
+/// A uniform grid over the outline samples for nearest-sample queries.
+struct SampleGrid {
+    origin: Point,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    cells: Vec<Vec<u32>>,
+}
+
+impl SampleGrid {
+    fn new(samples: &Samples, cell: f64) -> SampleGrid {
+        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        for p in &samples.pts {
+            x0 = x0.min(p.x);
+            y0 = y0.min(p.y);
+            x1 = x1.max(p.x);
+            y1 = y1.max(p.y);
+        }
+        if !x0.is_finite() {
+            return SampleGrid { origin: Point::ZERO, cell, cols: 0, rows: 0, cells: Vec::new() };
+        }
+        let cols = (((x1 - x0) / cell).floor() as usize + 1).min(4096);
+        let rows = (((y1 - y0) / cell).floor() as usize + 1).min(4096);
+        let mut cells = vec![Vec::new(); cols * rows];
+        for (i, p) in samples.pts.iter().enumerate() {
+            let cx = (((p.x - x0) / cell) as usize).min(cols - 1);
+            let cy = (((p.y - y0) / cell) as usize).min(rows - 1);
+            cells[cy * cols + cx].push(i as u32);
+        }
+        SampleGrid { origin: Point::new(x0, y0), cell, cols, rows, cells }
+    }
+
+    /// The nearest sample to `p`: rings of cells outwards until one more ring cannot improve it.
+    fn nearest(&self, samples: &Samples, p: Point) -> Option<Point> {
+        if self.cols == 0 {
+            return None;
+        }
+        let cx = ((p.x - self.origin.x) / self.cell).floor() as i64;
+        let cy = ((p.y - self.origin.y) / self.cell).floor() as i64;
+        let mut best: Option<(f64, Point)> = None;
+        for r in 0..(self.cols.max(self.rows) as i64 + 2) {
+            for gy in cy - r..=cy + r {
+                for gx in cx - r..=cx + r {
+                    if (gx - cx).abs() != r && (gy - cy).abs() != r {
+                        continue;
+                    }
+                    if gx < 0 || gy < 0 || gx >= self.cols as i64 || gy >= self.rows as i64 {
+                        continue;
+                    }
+                    for &i in &self.cells[gy as usize * self.cols + gx as usize] {
+                        let q = samples.pts[i as usize];
+                        let d = (q - p).hypot2();
+                        if best.is_none_or(|(b, _)| d < b) {
+                            best = Some((d, q));
+                        }
+                    }
+                }
+            }
+            if let Some((d, _)) = best {
+                if d.sqrt() <= r as f64 * self.cell {
+                    break;
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
 }
 
 /// Maximal runs of consecutive visible vertices of a polygon, in order (cyclic). A polygon that
@@ -421,6 +506,7 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
         }
     }
 
+    let grid = SampleGrid::new(&samples, 16.0);
     // 3. Register each stroke to its part of the outline.
     let mut strokes = Vec::with_capacity(template.strokes.len());
     for (s, st) in template.strokes.iter().enumerate() {
@@ -501,6 +587,12 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
         }
         if !is_simple(&out) || signed_area(&out) <= 0.0 {
             out = c.clone();
+        }
+        // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
+        // point hidden in the template's font but exposed in this one) moves onto the outline.
+        let clamped = clamp_inside(&out, outline, &grid, &samples);
+        if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
+            out = clamped;
         }
         if signed_area(&out).abs() < 1.0 {
             warnings.push(Warning::StrokeCollapsed { stroke: s });

@@ -281,27 +281,6 @@ fn decompress(data: &[u8], expected: usize) -> Option<Vec<u8>> {
     Some(body)
 }
 
-/// Evenly spaced points along a polyline (both ends kept), about `step` apart.
-pub fn resample_polyline(line: &[Point], step: f64) -> Vec<Point> {
-    let mut s = vec![0.0];
-    for w in line.windows(2) {
-        s.push(s[s.len() - 1] + (w[1] - w[0]).hypot());
-    }
-    let total = *s.last().unwrap_or(&0.0);
-    if line.len() < 2 || total <= 0.0 {
-        return line.iter().take(1).chain(line.last()).copied().collect();
-    }
-    let m = (total / step).ceil().max(1.0) as usize;
-    (0..=m)
-        .map(|k| {
-            let t = total * k as f64 / m as f64;
-            let i = s.partition_point(|&v| v <= t).clamp(1, line.len() - 1) - 1;
-            let seg = s[i + 1] - s[i];
-            line[i].lerp(line[i + 1], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 })
-        })
-        .collect()
-}
-
 /// Rounds a point to the storage grid (what a decoded template holds).
 pub fn quantize(p: Point) -> Point {
     Point::new((p.x * SCALE).round() / SCALE, (p.y * SCALE).round() / SCALE)
@@ -453,7 +432,7 @@ fn template(r: &mut [Reader]) -> Option<Template> {
         if median_source.len() < 2 {
             return None;
         }
-        let median = resample_polyline(&median_source, MEDIAN_STEP);
+        let median = crate::geometry::resample_open(&median_source, MEDIAN_STEP);
         let nt = tris.small(4 * m as u64 + 4)?;
         let mut triangles = Vec::with_capacity(nt);
         let mut prev = 0i64;

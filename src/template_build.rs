@@ -17,7 +17,8 @@
 use crate::charset;
 use crate::error::{Error, Result};
 use crate::geometry::signed_area;
-use crate::template::{quantize, resample_polyline, StrokeTemplate, Template, Templates, VertexRef, MEDIAN_STEP};
+use crate::geometry::resample_open;
+use crate::template::{quantize, StrokeTemplate, Template, Templates, VertexRef, MEDIAN_STEP};
 use crate::triangulate::{triangle_area, triangulate_polygon, winding};
 use kurbo::{BezPath, ParamCurve, PathSeg, Point};
 use rayon::prelude::*;
@@ -153,7 +154,7 @@ pub fn build_template(ch: char, strokes: &[String], medians: &[Vec<[f64; 2]>]) -
             .collect();
         out.push(StrokeTemplate {
             visible: Vec::new(),
-            median: resample_polyline(&median, MEDIAN_STEP),
+            median: resample_open(&median, MEDIAN_STEP),
             median_source: median.clone(),
             outline,
             key_points,
