@@ -22,33 +22,51 @@ fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Checks, before any heavy work, that `out` can be written and is none of `inputs`.
 pub fn check_output(out: &Path, inputs: &[&Path]) -> Result<()> {
-    let bad = |reason: String| Error::Output { path: out.to_path_buf(), reason };
+    let bad = |reason: String| Error::Output {
+        path: out.to_path_buf(),
+        reason,
+    };
     if inputs.iter().any(|i| same_file(out, i)) {
-        return Err(Error::OutputIsInput { path: out.to_path_buf() });
+        return Err(Error::OutputIsInput {
+            path: out.to_path_buf(),
+        });
     }
     if out.is_dir() {
         return Err(bad("it is a folder; give a file name".into()));
     }
     let dir = parent_dir(out);
     if !dir.is_dir() {
-        return Err(bad(format!("the folder {} does not exist; create it first", dir.display())));
+        return Err(bad(format!(
+            "the folder {} does not exist; create it first",
+            dir.display()
+        )));
     }
     // Probe that the folder takes a new file (permissions, read-only mounts).
     let probe = temp_path(out);
-    std::fs::File::create(&probe)
-        .map_err(|e| bad(format!("the folder {} is not writable ({e})", dir.display())))?;
+    std::fs::File::create(&probe).map_err(|e| {
+        bad(format!(
+            "the folder {} is not writable ({e})",
+            dir.display()
+        ))
+    })?;
     let _ = std::fs::remove_file(&probe);
     Ok(())
 }
 
 fn temp_path(out: &Path) -> PathBuf {
-    let name = out.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     parent_dir(out).join(format!(".{name}.zimorph-{}.tmp", std::process::id()))
 }
 
 /// Writes `bytes` to `out` atomically.
 pub fn write_atomic(out: &Path, bytes: &[u8]) -> Result<()> {
-    let bad = |reason: String| Error::Output { path: out.to_path_buf(), reason };
+    let bad = |reason: String| Error::Output {
+        path: out.to_path_buf(),
+        reason,
+    };
     let tmp = temp_path(out);
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -74,7 +92,10 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let input = dir.join("in.ttf");
         std::fs::write(&input, b"x").unwrap();
-        assert!(matches!(check_output(&input, &[&input]), Err(Error::OutputIsInput { .. })));
+        assert!(matches!(
+            check_output(&input, &[&input]),
+            Err(Error::OutputIsInput { .. })
+        ));
         assert!(check_output(&dir.join("nope/out.ttf"), &[]).is_err());
         assert!(check_output(&dir, &[]).is_err());
         let out = dir.join("out.ttf");
@@ -82,7 +103,10 @@ mod tests {
         write_atomic(&out, b"font").unwrap();
         assert_eq!(std::fs::read(&out).unwrap(), b"font");
         // No temporary files left behind.
-        let left: Vec<_> = std::fs::read_dir(&dir).unwrap().filter_map(|e| e.ok()).collect();
+        let left: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .collect();
         assert_eq!(left.len(), 2);
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -13,7 +13,8 @@ use std::time::Instant;
 /// (with the data folder) the same for the source stroke curves and the build time.
 pub fn templates(kaiti: &str, data_dir: Option<&Path>) -> Result<String> {
     let mut out = String::new();
-    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/templates/gb2312.zmt")).unwrap_or_default();
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/templates/gb2312.zmt"))
+        .unwrap_or_default();
     let mut loads = Vec::new();
     for _ in 0..5 {
         let t0 = Instant::now();
@@ -77,7 +78,11 @@ fn summary(label: &str, v: &[(f64, char)]) -> String {
     let mean = s.iter().map(|x| x.0).sum::<f64>() / s.len().max(1) as f64;
     let below = s.iter().filter(|x| x.0 < 0.99).count();
     let below995 = s.iter().filter(|x| x.0 < 0.995).count();
-    let worst: Vec<String> = s.iter().take(10).map(|(v, c)| format!("{c} {v:.4}")).collect();
+    let worst: Vec<String> = s
+        .iter()
+        .take(10)
+        .map(|(v, c)| format!("{c} {v:.4}"))
+        .collect();
     format!(
         "{label}: n={} mean {mean:.5} min {:.4} below 0.99: {below}, below 0.995: {below995}; worst {}\n",
         s.len(),
@@ -100,8 +105,6 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         chars.truncate(n);
     }
     let t1 = Instant::now();
-    let results = crate::decompose::decompose_chars(&font, &placement, templates, &chars, &Default::default());
-    let wall = t1.elapsed().as_secs_f64();
     let mut ious = Vec::new();
     let mut failed = Vec::new();
     let mut warned = 0;
@@ -109,37 +112,52 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     let mut stage = [0.0f64; 5];
     let mut stroke_ious = Vec::new();
     let mut worst: Vec<(f64, char)> = Vec::new();
-    for r in &results {
-        stage[0] += r.read_time;
-        match &r.result {
-            Ok(d) => {
-                ious.push(d.iou);
-                worst.push((d.iou, r.ch));
-                for (k, t) in d.timings.iter().enumerate() {
-                    stage[k + 1] += t;
-                }
-                if !d.warnings.is_empty() {
-                    warned += 1;
-                }
-                let mut seen = std::collections::BTreeSet::new();
-                for w in &d.warnings {
-                    if seen.insert(w.kind()) {
-                        *kinds.entry(w.kind()).or_default() += 1;
+    // In chunks, so that only a chunk's full results (outlines, skeletons) are held at once.
+    for chunk in chars.chunks(256) {
+        let results = crate::decompose::decompose_chars(
+            &font,
+            &placement,
+            templates,
+            chunk,
+            &Default::default(),
+        );
+        for r in &results {
+            stage[0] += r.read_time;
+            match &r.result {
+                Ok(d) => {
+                    ious.push(d.iou);
+                    worst.push((d.iou, r.ch));
+                    for (k, t) in d.timings.iter().enumerate() {
+                        stage[k + 1] += t;
                     }
-                }
-                if truth {
-                    if let Some(t) = &r.template {
-                        // The truth in the placed frame: the template stroke under the placement.
-                        for (s, poly) in d.strokes.iter().enumerate() {
-                            let truth: Polygon = t.strokes[s].outline.iter().map(|p| placement.to_box * *p).collect();
-                            stroke_ious.push(iou(&[poly.clone()], &[truth]));
+                    if !d.warnings.is_empty() {
+                        warned += 1;
+                    }
+                    let mut seen = std::collections::BTreeSet::new();
+                    for w in &d.warnings {
+                        if seen.insert(w.kind()) {
+                            *kinds.entry(w.kind()).or_default() += 1;
+                        }
+                    }
+                    if truth {
+                        if let Some(t) = &r.template {
+                            // The truth in the placed frame: the template stroke under the placement.
+                            for (s, poly) in d.strokes.iter().enumerate() {
+                                let truth: Polygon = t.strokes[s]
+                                    .outline
+                                    .iter()
+                                    .map(|p| placement.to_box * *p)
+                                    .collect();
+                                stroke_ious.push(iou(&[poly.clone()], &[truth]));
+                            }
                         }
                     }
                 }
+                Err(e) => failed.push((r.ch, e.clone())),
             }
-            Err(e) => failed.push((r.ch, e.clone())),
         }
     }
+    let wall = t1.elapsed().as_secs_f64();
     worst.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mean = ious.iter().sum::<f64>() / ious.len().max(1) as f64;
     let mut out = format!(
@@ -151,7 +169,11 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         placement.basis,
         place_time
     );
-    out += &format!("reconstruction IoU: mean {mean:.4}, p5 {:.4}, min {:.4}\n", percentile(&ious, 5.0), percentile(&ious, 0.0));
+    out += &format!(
+        "reconstruction IoU: mean {mean:.4}, p5 {:.4}, min {:.4}\n",
+        percentile(&ious, 5.0),
+        percentile(&ious, 0.0)
+    );
     if truth {
         let m = stroke_ious.iter().sum::<f64>() / stroke_ious.len().max(1) as f64;
         out += &format!(
@@ -166,7 +188,11 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     out += &format!(
         "glyphs with a warning: {warned} ({:.1} %); by kind: {}\n",
         100.0 * warned as f64 / ious.len().max(1) as f64,
-        kv.iter().take(5).map(|(k, n)| format!("{k} {n}")).collect::<Vec<_>>().join(", ")
+        kv.iter()
+            .take(5)
+            .map(|(k, n)| format!("{k} {n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     out += &format!(
         "wall {wall:.2} s on {} threads; summed per-stage CPU s: read+flatten {:.2}, skeleton {:.2}, affine CPD {:.2}, non-rigid CPD {:.2}, stroke fit + IoU {:.2}\n",
@@ -177,9 +203,25 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         stage[3],
         stage[4]
     );
-    out += &format!("worst: {}\n", worst.iter().take(10).map(|(v, c)| format!("{c} {v:.3}")).collect::<Vec<_>>().join(", "));
+    out += &format!(
+        "worst: {}\n",
+        worst
+            .iter()
+            .take(10)
+            .map(|(v, c)| format!("{c} {v:.3}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     if !failed.is_empty() {
-        out += &format!("failed: {}\n", failed.iter().take(10).map(|(c, e)| format!("{c} ({e})")).collect::<Vec<_>>().join(", "));
+        out += &format!(
+            "failed: {}\n",
+            failed
+                .iter()
+                .take(10)
+                .map(|(c, e)| format!("{c} ({e})"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
     Ok(out)
 }
@@ -188,7 +230,13 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
 /// template's medians, normalised (zero mean, unit variance). Writes both sets to `dump` (one
 /// "x y" per line) so that another implementation can run on identical points, and times
 /// `iterations` affine and non-rigid iterations (no early stop) over `repeats` runs.
-pub fn cpd(font_arg: &str, ch: char, dump: &Path, iterations: usize, repeats: usize) -> Result<String> {
+pub fn cpd(
+    font_arg: &str,
+    ch: char,
+    dump: &Path,
+    iterations: usize,
+    repeats: usize,
+) -> Result<String> {
     use crate::cpd::{affine, nonrigid, CpdParams};
     let file = FontFile::open(font_arg)?;
     let font = Font::parse(&file)?;
@@ -198,20 +246,51 @@ pub fn cpd(font_arg: &str, ch: char, dump: &Path, iterations: usize, repeats: us
         .ok_or_else(|| crate::Error::Argument(format!("{ch} is not in {font_arg}")))?
         .map_err(|e| crate::Error::Argument(e.to_string()))?;
     let outline = crate::outline::Outline::from_path(&glyph.path, placement.to_box);
-    let x: Vec<kurbo::Point> = crate::skeleton::skeleton(&outline).points.iter().map(|p| p.0).collect();
-    let t = Templates::embedded()?.get(ch).ok_or_else(|| crate::Error::Argument(format!("no template for {ch}")))?;
-    let y: Vec<kurbo::Point> = t.strokes.iter().flat_map(|s| s.median.iter().copied()).collect();
+    let x: Vec<kurbo::Point> = crate::skeleton::skeleton(&outline)
+        .points
+        .iter()
+        .map(|p| p.0)
+        .collect();
+    let t = Templates::embedded()?
+        .get(ch)
+        .ok_or_else(|| crate::Error::Argument(format!("no template for {ch}")))?;
+    let y: Vec<kurbo::Point> = t
+        .strokes
+        .iter()
+        .flat_map(|s| s.median.iter().copied())
+        .collect();
     let n = x.len() as f64;
     let c = x.iter().fold(kurbo::Vec2::ZERO, |a, p| a + p.to_vec2()) / n;
     let s = (x.iter().map(|p| (p.to_vec2() - c).hypot2()).sum::<f64>() / n).sqrt();
-    let norm = |v: &[kurbo::Point]| -> Vec<kurbo::Point> { v.iter().map(|p| ((p.to_vec2() - c) / s).to_point()).collect() };
+    let norm = |v: &[kurbo::Point]| -> Vec<kurbo::Point> {
+        v.iter()
+            .map(|p| ((p.to_vec2() - c) / s).to_point())
+            .collect()
+    };
     let (xn, yn) = (norm(&x), norm(&y));
-    std::fs::create_dir_all(dump).map_err(|e| crate::Error::Output { path: dump.to_path_buf(), reason: e.to_string() })?;
+    std::fs::create_dir_all(dump).map_err(|e| crate::Error::Output {
+        path: dump.to_path_buf(),
+        reason: e.to_string(),
+    })?;
     for (name, pts) in [("X.txt", &xn), ("Y.txt", &yn)] {
-        let text: String = pts.iter().map(|p| format!("{:.12} {:.12}\n", p.x, p.y)).collect();
-        std::fs::write(dump.join(name), text).map_err(|e| crate::Error::Output { path: dump.join(name), reason: e.to_string() })?;
+        let text: String = pts
+            .iter()
+            .map(|p| format!("{:.12} {:.12}\n", p.x, p.y))
+            .collect();
+        std::fs::write(dump.join(name), text).map_err(|e| crate::Error::Output {
+            path: dump.join(name),
+            reason: e.to_string(),
+        })?;
     }
-    let params = CpdParams { w: 0.1, beta: 2.0, lambda: 2.0, max_iterations: iterations, tolerance: 0.0, rank: 40, sigma2: None };
+    let params = CpdParams {
+        w: 0.1,
+        beta: 2.0,
+        lambda: 2.0,
+        max_iterations: iterations,
+        tolerance: 0.0,
+        rank: 40,
+        sigma2: None,
+    };
     let time = |f: &dyn Fn()| -> f64 {
         let mut v: Vec<f64> = (0..repeats)
             .map(|_| {

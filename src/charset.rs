@@ -113,7 +113,10 @@ impl Charset {
         let entries = chars
             .into_iter()
             .filter(|c| !c.is_control() && seen.insert(*c))
-            .map(|ch| Entry { ch, class: classify(ch) })
+            .map(|ch| Entry {
+                ch,
+                class: classify(ch),
+            })
             .collect();
         Charset { entries }
     }
@@ -121,7 +124,10 @@ impl Charset {
     /// Parses a `--charset` value: `gb2312`, `gb2312-hanzi`, `gb2312-symbols`, `chars:STRING`
     /// or `file:PATH` (a UTF-8 text file; every non-space character counts).
     pub fn parse(spec: &str) -> Result<Self> {
-        let bad = |reason: &str| Error::Charset { spec: spec.to_string(), reason: reason.to_string() };
+        let bad = |reason: &str| Error::Charset {
+            spec: spec.to_string(),
+            reason: reason.to_string(),
+        };
         let set = match spec {
             "gb2312" => Self::gb2312(),
             "gb2312-hanzi" => Self::gb2312_hanzi(),
@@ -171,7 +177,10 @@ mod tests {
         let e = Charset::from_chars(['\u{30FB}']).entries[0];
         assert_eq!(e.class, Class::Symbol);
         assert_eq!(e.resolve(|c| c == '\u{00B7}'), Some('\u{00B7}'));
-        assert_eq!(e.resolve(|c| c == '\u{30FB}' || c == '\u{00B7}'), Some('\u{30FB}'));
+        assert_eq!(
+            e.resolve(|c| c == '\u{30FB}' || c == '\u{00B7}'),
+            Some('\u{30FB}')
+        );
         assert_eq!(e.resolve(|_| false), None);
         let dash = Charset::from_chars(['\u{2014}']).entries[0];
         assert_eq!(dash.resolve(|c| c == '\u{2015}'), Some('\u{2015}'));

@@ -31,7 +31,11 @@ impl Comparison {
     /// Mean IoU over the glyphs of `class` (all glyphs when `None`).
     pub fn mean(&self, class: Option<Class>) -> f64 {
         let v: Vec<f64> = self.select(class);
-        if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
     }
 
     /// The `p`-th percentile (0–100, nearest rank) of IoU over the glyphs of `class`.
@@ -40,7 +44,11 @@ impl Comparison {
     }
 
     fn select(&self, class: Option<Class>) -> Vec<f64> {
-        self.glyphs.iter().filter(|g| class.is_none_or(|c| g.class == c)).map(|g| g.iou).collect()
+        self.glyphs
+            .iter()
+            .filter(|g| class.is_none_or(|c| g.class == c))
+            .map(|g| g.iou)
+            .collect()
     }
 
     /// The `n` worst glyphs.
@@ -75,9 +83,16 @@ pub fn compare_fonts(a: &Font, b: &Font, charset: &Charset) -> Comparison {
             let ga = a.glyph_for_char(ca)?.ok()?;
             let mut gb = b.glyph_for_char(cb)?.ok()?;
             gb.path.apply_affine(kurbo::Affine::scale(k));
-            Some(GlyphComparison { ch: e.ch, class: e.class, iou: path_iou(&ga.path, &gb.path, COMPARE_TOLERANCE) })
+            Some(GlyphComparison {
+                ch: e.ch,
+                class: e.class,
+                iou: path_iou(&ga.path, &gb.path, COMPARE_TOLERANCE),
+            })
         })
         .collect();
     let unmatched = results.iter().filter(|r| r.is_none()).count();
-    Comparison { glyphs: results.into_iter().flatten().collect(), unmatched }
+    Comparison {
+        glyphs: results.into_iter().flatten().collect(),
+        unmatched,
+    }
 }

@@ -33,7 +33,11 @@ pub struct ConvertSummary {
 /// Converts the charset's characters of `font` into TrueType font bytes.
 pub fn convert_font(font: &Font, opts: &ConvertOptions) -> Result<(Vec<u8>, ConvertSummary)> {
     let mut summary = ConvertSummary::default();
-    let notdef = font.glyph(0).map(|g| OutGlyph { path: g.path, advance: g.advance, vertical: g.vertical });
+    let notdef = font.glyph(0).map(|g| OutGlyph {
+        path: g.path,
+        advance: g.advance,
+        vertical: g.vertical,
+    });
     let mut glyphs = vec![notdef.unwrap_or_default()];
     let mut cmap = Vec::new();
     for entry in &opts.charset.entries {
@@ -44,7 +48,11 @@ pub fn convert_font(font: &Font, opts: &ConvertOptions) -> Result<(Vec<u8>, Conv
         match font.glyph_for_char(ch) {
             Some(Ok(g)) => {
                 cmap.push((ch, glyphs.len() as u16));
-                glyphs.push(OutGlyph { path: g.path, advance: g.advance, vertical: g.vertical });
+                glyphs.push(OutGlyph {
+                    path: g.path,
+                    advance: g.advance,
+                    vertical: g.vertical,
+                });
                 summary.written += 1;
             }
             Some(Err(e)) => summary.failed.push((ch, e.to_string())),
@@ -52,13 +60,20 @@ pub fn convert_font(font: &Font, opts: &ConvertOptions) -> Result<(Vec<u8>, Conv
         }
     }
     if summary.written == 0 {
-        return Err(crate::error::Error::NoGlyphs { path: font.file.spec.path.clone() });
+        return Err(crate::error::Error::NoGlyphs {
+            path: font.file.spec.path.clone(),
+        });
     }
-    let family = opts.family_name.clone().unwrap_or_else(|| font.info.family.clone());
+    let family = opts
+        .family_name
+        .clone()
+        .unwrap_or_else(|| font.info.family.clone());
     let mut meta = FontMeta::from_info(&font.info, &family);
     if let Some(upem) = opts.upem.filter(|&u| u != meta.upem) {
         if !(16..=16384).contains(&upem) {
-            return Err(crate::error::Error::Argument(format!("--upem {upem} is out of range; use 16 to 16384")));
+            return Err(crate::error::Error::Argument(format!(
+                "--upem {upem} is out of range; use 16 to 16384"
+            )));
         }
         let k = upem as f64 / meta.upem as f64;
         glyphs = glyphs.iter().map(|g| g.scaled(k)).collect();

@@ -40,7 +40,15 @@ pub struct CpdParams {
 
 impl Default for CpdParams {
     fn default() -> Self {
-        CpdParams { w: 0.1, beta: 2.0, lambda: 3.0, max_iterations: 60, tolerance: 1e-5, rank: 40, sigma2: None }
+        CpdParams {
+            w: 0.1,
+            beta: 2.0,
+            lambda: 3.0,
+            max_iterations: 60,
+            tolerance: 1e-5,
+            rank: 40,
+            sigma2: None,
+        }
     }
 }
 
@@ -94,7 +102,13 @@ impl Deformation {
 
     /// The identity field.
     pub fn identity() -> Self {
-        Deformation { centre: Vec2::ZERO, scale: 1.0, beta: 1.0, y: Vec::new(), w: Vec::new() }
+        Deformation {
+            centre: Vec2::ZERO,
+            scale: 1.0,
+            beta: 1.0,
+            y: Vec::new(),
+            w: Vec::new(),
+        }
     }
 }
 
@@ -117,7 +131,8 @@ pub fn fast_exp(x: f64) -> f64 {
         + f * (0.693_147_180_559_945_3
             + f * (0.240_226_506_959_100_7
                 + f * (0.055_504_108_664_821_58
-                    + f * (0.009_618_129_107_628_477 + f * (0.001_333_355_814_642_844 + f * 0.000_154_035_303_933_816_1)))));
+                    + f * (0.009_618_129_107_628_477
+                        + f * (0.001_333_355_814_642_844 + f * 0.000_154_035_303_933_816_1)))));
     f64::from_bits(((i as i64 + 1023) as u64) << 52) * p
 }
 
@@ -172,7 +187,14 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64) -> Posterior {
     }
     let objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
     let np = p1.iter().sum::<f64>();
-    Posterior { p, n, p1, pt1, np, objective }
+    Posterior {
+        p,
+        n,
+        p1,
+        pt1,
+        np,
+        objective,
+    }
 }
 
 fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
@@ -187,9 +209,19 @@ fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
 
 /// Affine registration: the B, t that best map `y` onto `x`.
 pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStats) {
-    let identity = Affine2 { b: Matrix2::identity(), t: Vec2::ZERO };
+    let identity = Affine2 {
+        b: Matrix2::identity(),
+        t: Vec2::ZERO,
+    };
     if x.len() < 3 || y.len() < 3 {
-        return (identity, CpdStats { iterations: 0, converged: false, sigma2: 0.0 });
+        return (
+            identity,
+            CpdStats {
+                iterations: 0,
+                converged: false,
+                sigma2: 0.0,
+            },
+        );
     }
     let (c, s) = normalisation(x);
     let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
@@ -198,7 +230,11 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
     let mut t = Vec2::ZERO;
     let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
     let mut prev = f64::INFINITY;
-    let mut stats = CpdStats { iterations: 0, converged: false, sigma2 };
+    let mut stats = CpdStats {
+        iterations: 0,
+        converged: false,
+        sigma2,
+    };
     for it in 0..params.max_iterations {
         let ty: Vec<Vec2> = ys.iter().map(|v| mat_vec(&b, *v) + t).collect();
         let post = e_step(&xs, &ty, sigma2, params.w);
@@ -208,12 +244,25 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
         }
         let objective = post.objective + post.np * sigma2.ln();
         // M-step (affine).
-        let mu_x = xs.iter().zip(&post.pt1).fold(Vec2::ZERO, |a, (v, p)| a + *v * *p) / post.np;
-        let mu_y = ys.iter().zip(&post.p1).fold(Vec2::ZERO, |a, (v, p)| a + *v * *p) / post.np;
+        let mu_x = xs
+            .iter()
+            .zip(&post.pt1)
+            .fold(Vec2::ZERO, |a, (v, p)| a + *v * *p)
+            / post.np;
+        let mu_y = ys
+            .iter()
+            .zip(&post.p1)
+            .fold(Vec2::ZERO, |a, (v, p)| a + *v * *p)
+            / post.np;
         let mut a = Matrix2::zeros(); // X̂ᵀPᵀŶ = Σ_m (Σ_n P[m,n] x̂_n) ŷ_mᵀ
         for i in 0..ys.len() {
             let yh = ys[i] - mu_y;
-            let px = post.row(i).iter().zip(&xs).fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p) - mu_x * post.p1[i];
+            let px = post
+                .row(i)
+                .iter()
+                .zip(&xs)
+                .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p)
+                - mu_x * post.p1[i];
             a += Matrix2::new(px.x * yh.x, px.x * yh.y, px.y * yh.x, px.y * yh.y);
         }
         let mut yy = Matrix2::zeros(); // Ŷᵀd(P1)Ŷ
@@ -224,7 +273,11 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
         let Some(inv) = yy.try_inverse() else { break };
         b = a * inv;
         t = mu_x - mat_vec(&b, mu_y);
-        let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| (*v - mu_x).hypot2() * p).sum();
+        let xx: f64 = xs
+            .iter()
+            .zip(&post.pt1)
+            .map(|(v, p)| (*v - mu_x).hypot2() * p)
+            .sum();
         let tr = (a * b.transpose()).trace();
         sigma2 = ((xx - tr) / (2.0 * post.np)).abs().max(1e-10);
         stats.sigma2 = sigma2 * s * s;
@@ -240,14 +293,29 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
 }
 
 fn mat_vec(b: &Matrix2<f64>, v: Vec2) -> Vec2 {
-    Vec2::new(b[(0, 0)] * v.x + b[(0, 1)] * v.y, b[(1, 0)] * v.x + b[(1, 1)] * v.y)
+    Vec2::new(
+        b[(0, 0)] * v.x + b[(0, 1)] * v.y,
+        b[(1, 0)] * v.x + b[(1, 1)] * v.y,
+    )
 }
 
 /// Non-rigid registration of `y` onto `x`. Returns the displacement field and the moved `y`.
-pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, Vec<Point>, CpdStats) {
+pub fn nonrigid(
+    x: &[Point],
+    y: &[Point],
+    params: &CpdParams,
+) -> (Deformation, Vec<Point>, CpdStats) {
     let m = y.len();
     if x.len() < 3 || m < 3 {
-        return (Deformation::identity(), y.to_vec(), CpdStats { iterations: 0, converged: false, sigma2: 0.0 });
+        return (
+            Deformation::identity(),
+            y.to_vec(),
+            CpdStats {
+                iterations: 0,
+                converged: false,
+                sigma2: 0.0,
+            },
+        );
     }
     let (c, s) = normalisation(x);
     let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
@@ -260,13 +328,20 @@ pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, V
     order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
     let k = params.rank.clamp(1, m);
     let q = DMatrix::from_fn(m, k, |i, j| eig.eigenvectors[(i, order[j])]);
-    let lam: Vec<f64> = order[..k].iter().map(|&j| eig.eigenvalues[j].max(1e-12)).collect();
+    let lam: Vec<f64> = order[..k]
+        .iter()
+        .map(|&j| eig.eigenvalues[j].max(1e-12))
+        .collect();
 
     let mut w = DMatrix::<f64>::zeros(m, 2);
     let mut ty = ys.clone();
     let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
     let mut prev = f64::INFINITY;
-    let mut stats = CpdStats { iterations: 0, converged: false, sigma2 };
+    let mut stats = CpdStats {
+        iterations: 0,
+        converged: false,
+        sigma2,
+    };
     for it in 0..params.max_iterations {
         let post = e_step(&xs, &ty, sigma2, params.w);
         stats.iterations = it + 1;
@@ -280,7 +355,11 @@ pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, V
         let mut r = DMatrix::<f64>::zeros(m, 2);
         let mut pxs = Vec::with_capacity(m);
         for i in 0..m {
-            let px = post.row(i).iter().zip(&xs).fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p);
+            let px = post
+                .row(i)
+                .iter()
+                .zip(&xs)
+                .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p);
             pxs.push(px);
             let d = px - ys[i] * post.p1[i];
             r[(i, 0)] = d.x;
@@ -324,7 +403,13 @@ pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, V
     }
     // The iterations used the low-rank kernel; for the field to reproduce T exactly at Y with
     // the exact kernel, re-solve G·W' = T − Y once (a tiny ridge keeps G positive definite).
-    let disp = DMatrix::from_fn(m, 2, |i, c| if c == 0 { ty[i].x - ys[i].x } else { ty[i].y - ys[i].y });
+    let disp = DMatrix::from_fn(m, 2, |i, c| {
+        if c == 0 {
+            ty[i].x - ys[i].x
+        } else {
+            ty[i].y - ys[i].y
+        }
+    });
     let mut greg = g;
     for i in 0..m {
         greg[(i, i)] += 1e-8;
@@ -336,7 +421,9 @@ pub fn nonrigid(x: &[Point], y: &[Point], params: &CpdParams) -> (Deformation, V
         scale: s,
         beta: params.beta,
         y: ys,
-        w: (0..m).map(|i| Vec2::new(w_exact[(i, 0)], w_exact[(i, 1)])).collect(),
+        w: (0..m)
+            .map(|i| Vec2::new(w_exact[(i, 0)], w_exact[(i, 1)]))
+            .collect(),
     };
     (def, moved, stats)
 }
@@ -369,22 +456,39 @@ mod tests {
     #[test]
     fn recovers_a_known_affine_map() {
         let y = grid(8);
-        let truth = Affine2 { b: Matrix2::new(1.15, 0.2, -0.1, 0.9), t: Vec2::new(30.0, -12.0) };
+        let truth = Affine2 {
+            b: Matrix2::new(1.15, 0.2, -0.1, 0.9),
+            t: Vec2::new(30.0, -12.0),
+        };
         let x: Vec<Point> = y.iter().map(|p| truth.apply(*p)).collect();
         let (a, stats) = affine(&x, &y, &CpdParams::default());
         assert!(stats.converged, "{stats:?}");
         for p in &y {
-            assert!((a.apply(*p) - truth.apply(*p)).hypot() < 0.05, "{:?} vs {:?}", a, truth);
+            assert!(
+                (a.apply(*p) - truth.apply(*p)).hypot() < 0.05,
+                "{:?} vs {:?}",
+                a,
+                truth
+            );
         }
     }
 
     #[test]
     fn recovers_a_smooth_deformation() {
         let y = grid(9);
-        let warp = |p: Point| Point::new(p.x + 12.0 * (p.y / 90.0).sin(), p.y + 10.0 * (p.x / 110.0).cos());
+        let warp = |p: Point| {
+            Point::new(
+                p.x + 12.0 * (p.y / 90.0).sin(),
+                p.y + 10.0 * (p.x / 110.0).cos(),
+            )
+        };
         let x: Vec<Point> = y.iter().map(|p| warp(*p)).collect();
         let (def, moved, _) = nonrigid(&x, &y, &CpdParams::default());
-        let err = moved.iter().zip(&x).map(|(a, b)| (*a - *b).hypot()).fold(0.0, f64::max);
+        let err = moved
+            .iter()
+            .zip(&x)
+            .map(|(a, b)| (*a - *b).hypot())
+            .fold(0.0, f64::max);
         assert!(err < 2.0, "max error {err}");
         // The field reproduces the moved points and interpolates between them.
         for (p, q) in y.iter().zip(&moved) {
@@ -397,7 +501,10 @@ mod tests {
     #[test]
     fn tolerates_outliers() {
         let y = grid(8);
-        let truth = Affine2 { b: Matrix2::new(0.95, -0.1, 0.12, 1.05), t: Vec2::new(-20.0, 15.0) };
+        let truth = Affine2 {
+            b: Matrix2::new(0.95, -0.1, 0.12, 1.05),
+            t: Vec2::new(-20.0, 15.0),
+        };
         let mut x: Vec<Point> = y.iter().map(|p| truth.apply(*p)).collect();
         // 20 % clutter scattered over the shape's own area (as skeleton spurs are).
         for k in 0..13u64 {
@@ -405,9 +512,15 @@ mod tests {
             let g = k.wrapping_mul(40503) % 1000;
             x.push(Point::new(-30.0 + 0.33 * h as f64, -30.0 + 0.33 * g as f64));
         }
-        let params = CpdParams { w: 0.2, ..CpdParams::default() };
+        let params = CpdParams {
+            w: 0.2,
+            ..CpdParams::default()
+        };
         let (a, _) = affine(&x, &y, &params);
-        let err = y.iter().map(|p| (a.apply(*p) - truth.apply(*p)).hypot()).fold(0.0, f64::max);
+        let err = y
+            .iter()
+            .map(|p| (a.apply(*p) - truth.apply(*p)).hypot())
+            .fold(0.0, f64::max);
         assert!(err < 3.0, "max error {err}");
     }
 }

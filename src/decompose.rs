@@ -20,7 +20,13 @@ pub struct GlyphResult {
 }
 
 /// Decomposes the glyphs of `chars` that have templates.
-pub fn decompose_chars(font: &Font, placement: &Placement, templates: &Templates, chars: &[char], params: &DecomposeParams) -> Vec<GlyphResult> {
+pub fn decompose_chars(
+    font: &Font,
+    placement: &Placement,
+    templates: &Templates,
+    chars: &[char],
+    params: &DecomposeParams,
+) -> Vec<GlyphResult> {
     chars
         .par_iter()
         .map(|&ch| {
@@ -39,12 +45,20 @@ pub fn decompose_chars(font: &Font, placement: &Placement, templates: &Templates
                 (Some(t), _, Some(o)) => decompose(t, o, params).map_err(|e| e.to_string()),
                 _ => Err("unreadable".to_string()),
             };
-            GlyphResult { ch, template, outline, result, read_time }
+            GlyphResult {
+                ch,
+                template,
+                outline,
+                result,
+                read_time,
+            }
         })
         .collect()
 }
 
 /// The GB2312 hanzi a font has.
 pub fn font_hanzi(font: &Font) -> Vec<char> {
-    charset::gb2312_hanzi().filter(|&c| font.has_char(c)).collect()
+    charset::gb2312_hanzi()
+        .filter(|&c| font.has_char(c))
+        .collect()
 }

@@ -31,13 +31,24 @@ fn poly_points(pts: &[Point], ox: f64, oy: f64) -> String {
 
 /// Draws one template into `svg` at cell origin (ox, oy).
 pub fn draw_template(svg: &mut String, t: &Template, ox: f64, oy: f64) {
-    let _ = writeln!(svg, r##"<rect x="{ox}" y="{oy}" width="{CELL}" height="{CELL}" fill="white" stroke="#ccc"/>"##);
+    let _ = writeln!(
+        svg,
+        r##"<rect x="{ox}" y="{oy}" width="{CELL}" height="{CELL}" fill="white" stroke="#ccc"/>"##
+    );
     for (i, s) in t.strokes.iter().enumerate() {
         let c = stroke_colour(i);
-        let _ = writeln!(svg, r#"<polygon points="{}" fill="{c}" fill-opacity="0.25" stroke="none"/>"#, poly_points(&s.outline, ox, oy));
+        let _ = writeln!(
+            svg,
+            r#"<polygon points="{}" fill="{c}" fill-opacity="0.25" stroke="none"/>"#,
+            poly_points(&s.outline, ox, oy)
+        );
         for tri in &s.triangles {
             let pts: Vec<Point> = tri.iter().map(|&k| s.outline[k as usize]).collect();
-            let _ = writeln!(svg, r#"<polygon points="{}" fill="none" stroke="{c}" stroke-opacity="0.35" stroke-width="0.4"/>"#, poly_points(&pts, ox, oy));
+            let _ = writeln!(
+                svg,
+                r#"<polygon points="{}" fill="none" stroke="{c}" stroke-opacity="0.35" stroke-width="0.4"/>"#,
+                poly_points(&pts, ox, oy)
+            );
         }
         // Outline edges: solid where visible, dashed where hidden inside another stroke.
         let n = s.outline.len();
@@ -46,22 +57,47 @@ pub fn draw_template(svg: &mut String, t: &Template, ox: f64, oy: f64) {
             let hidden = !s.visible[k] || !s.visible[(k + 1) % n];
             let (x0, y0) = px(a, ox, oy);
             let (x1, y1) = px(b, ox, oy);
-            let dash = if hidden { r#" stroke-dasharray="2,2""# } else { "" };
-            let _ = writeln!(svg, r#"<line x1="{x0:.2}" y1="{y0:.2}" x2="{x1:.2}" y2="{y1:.2}" stroke="{c}" stroke-width="1.2"{dash}/>"#);
+            let dash = if hidden {
+                r#" stroke-dasharray="2,2""#
+            } else {
+                ""
+            };
+            let _ = writeln!(
+                svg,
+                r#"<line x1="{x0:.2}" y1="{y0:.2}" x2="{x1:.2}" y2="{y1:.2}" stroke="{c}" stroke-width="1.2"{dash}/>"#
+            );
         }
         for &k in &s.key_points {
             let (x, y) = px(s.outline[k as usize], ox, oy);
-            let _ = writeln!(svg, r#"<circle cx="{x:.2}" cy="{y:.2}" r="2.2" fill="{c}" stroke="black" stroke-width="0.5"/>"#);
+            let _ = writeln!(
+                svg,
+                r#"<circle cx="{x:.2}" cy="{y:.2}" r="2.2" fill="{c}" stroke="black" stroke-width="0.5"/>"#
+            );
         }
-        let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="black" stroke-width="1.2" marker-end="url(#arrow)"/>"#, poly_points(&s.median, ox, oy));
+        let _ = writeln!(
+            svg,
+            r#"<polyline points="{}" fill="none" stroke="black" stroke-width="1.2" marker-end="url(#arrow)"/>"#,
+            poly_points(&s.median, ox, oy)
+        );
         if let Some(p) = s.median.first() {
             let (x, y) = px(*p, ox, oy);
-            let _ = writeln!(svg, r#"<text x="{x:.1}" y="{y:.1}" font-size="11" font-family="sans-serif">{}</text>"#, i + 1);
+            let _ = writeln!(
+                svg,
+                r#"<text x="{x:.1}" y="{y:.1}" font-size="11" font-family="sans-serif">{}</text>"#,
+                i + 1
+            );
         }
     }
     for c in &t.connections {
-        let pts: Vec<Point> = c.iter().map(|v| t.strokes[v.stroke as usize].outline[v.index as usize]).collect();
-        let _ = writeln!(svg, r#"<polygon points="{}" fill="black" fill-opacity="0.5" stroke="black" stroke-width="0.6"/>"#, poly_points(&pts, ox, oy));
+        let pts: Vec<Point> = c
+            .iter()
+            .map(|v| t.strokes[v.stroke as usize].outline[v.index as usize])
+            .collect();
+        let _ = writeln!(
+            svg,
+            r#"<polygon points="{}" fill="black" fill-opacity="0.5" stroke="black" stroke-width="0.6"/>"#,
+            poly_points(&pts, ox, oy)
+        );
     }
 }
 
@@ -70,16 +106,29 @@ pub fn template_sheet(templates: &Templates, chars: &str) -> Result<String> {
     let list: Vec<Template> = chars
         .chars()
         .filter(|c| !c.is_whitespace())
-        .map(|c| templates.get(c).ok_or_else(|| Error::Argument(format!("no template for {c:?}; templates cover the 6763 GB2312 hanzi"))))
+        .map(|c| {
+            templates.get(c).ok_or_else(|| {
+                Error::Argument(format!(
+                    "no template for {c:?}; templates cover the 6763 GB2312 hanzi"
+                ))
+            })
+        })
         .collect::<Result<_>>()?;
     let cols = list.len().clamp(1, 4);
     let rows = list.len().div_ceil(cols).max(1);
     let (w, h) = (cols as f64 * CELL, rows as f64 * CELL + 24.0);
-    let mut svg = format!(r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#);
+    let mut svg = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
+    );
     svg.push_str(r#"<defs><marker id="arrow" markerWidth="6" markerHeight="6" refX="5" refY="3" orient="auto"><path d="M0,0 L6,3 L0,6 z"/></marker></defs>"#);
     let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
     for (k, t) in list.iter().enumerate() {
-        draw_template(&mut svg, t, (k % cols) as f64 * CELL, (k / cols) as f64 * CELL);
+        draw_template(
+            &mut svg,
+            t,
+            (k % cols) as f64 * CELL,
+            (k / cols) as f64 * CELL,
+        );
     }
     let _ = writeln!(
         svg,
@@ -96,12 +145,17 @@ pub fn template_sheet(templates: &Templates, chars: &str) -> Result<String> {
 pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String {
     let rows = results.len().max(1);
     let (w, h) = (2.0 * CELL, rows as f64 * CELL + 24.0);
-    let mut svg = format!(r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#);
+    let mut svg = format!(
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}">"#
+    );
     svg.push_str(r#"<defs><marker id="arrow" markerWidth="6" markerHeight="6" refX="5" refY="3" orient="auto"><path d="M0,0 L6,3 L0,6 z"/></marker></defs>"#);
     let _ = writeln!(svg, r#"<rect width="{w}" height="{h}" fill="white"/>"#);
     for (row, r) in results.iter().enumerate() {
         let (ox, oy) = (0.0, row as f64 * CELL);
-        let _ = writeln!(svg, r##"<rect x="{ox}" y="{oy}" width="{CELL}" height="{CELL}" fill="white" stroke="#ccc"/>"##);
+        let _ = writeln!(
+            svg,
+            r##"<rect x="{ox}" y="{oy}" width="{CELL}" height="{CELL}" fill="white" stroke="#ccc"/>"##
+        );
         if let Some(o) = &r.outline {
             let mut d = String::new();
             for c in &o.contours {
@@ -109,37 +163,75 @@ pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String 
                 d.push_str(&poly_points(c, ox, oy));
                 d.push('Z');
             }
-            let _ = writeln!(svg, r##"<path d="{d}" fill="#ddd" stroke="#999" stroke-width="0.6"/>"##);
+            let _ = writeln!(
+                svg,
+                r##"<path d="{d}" fill="#ddd" stroke="#999" stroke-width="0.6"/>"##
+            );
         }
         match &r.result {
             Ok(dec) => {
                 for (i, s) in dec.strokes.iter().enumerate() {
                     let c = stroke_colour(i);
-                    let _ = writeln!(svg, r#"<polygon points="{}" fill="{c}" fill-opacity="0.3" stroke="{c}" stroke-width="1"/>"#, poly_points(s, ox, oy));
+                    let _ = writeln!(
+                        svg,
+                        r#"<polygon points="{}" fill="{c}" fill-opacity="0.3" stroke="{c}" stroke-width="1"/>"#,
+                        poly_points(s, ox, oy)
+                    );
                 }
                 for (p, l) in &dec.labels {
                     let (x, y) = px(*p, ox, oy);
-                    let c = l.map(|s| stroke_colour(s as usize)).unwrap_or_else(|| "#888".into());
-                    let _ = writeln!(svg, r#"<circle cx="{x:.1}" cy="{y:.1}" r="0.9" fill="{c}"/>"#);
+                    let c = l
+                        .map(|s| stroke_colour(s as usize))
+                        .unwrap_or_else(|| "#888".into());
+                    let _ = writeln!(
+                        svg,
+                        r#"<circle cx="{x:.1}" cy="{y:.1}" r="0.9" fill="{c}"/>"#
+                    );
                 }
                 for b in &dec.skeleton.branches {
-                    let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="black" stroke-width="0.7"/>"#, poly_points(b, ox, oy));
+                    let _ = writeln!(
+                        svg,
+                        r#"<polyline points="{}" fill="none" stroke="black" stroke-width="0.7"/>"#,
+                        poly_points(b, ox, oy)
+                    );
                 }
                 for m in &dec.medians {
-                    let _ = writeln!(svg, r#"<polyline points="{}" fill="none" stroke="black" stroke-width="1" stroke-dasharray="3,2" marker-end="url(#arrow)"/>"#, poly_points(m, ox, oy));
+                    let _ = writeln!(
+                        svg,
+                        r#"<polyline points="{}" fill="none" stroke="black" stroke-width="1" stroke-dasharray="3,2" marker-end="url(#arrow)"/>"#,
+                        poly_points(m, ox, oy)
+                    );
                 }
                 let kinds: Vec<&str> = dec.warnings.iter().map(|w| w.kind()).collect();
-                let _ = writeln!(svg, r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{} IoU {:.3} {}</text>"#, ox + 4.0, oy + 14.0, r.ch, dec.iou, kinds.join(", "));
+                let _ = writeln!(
+                    svg,
+                    r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{} IoU {:.3} {}</text>"#,
+                    ox + 4.0,
+                    oy + 14.0,
+                    r.ch,
+                    dec.iou,
+                    kinds.join(", ")
+                );
             }
             Err(e) => {
-                let _ = writeln!(svg, r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{}: {e}</text>"#, ox + 4.0, oy + 14.0, r.ch);
+                let _ = writeln!(
+                    svg,
+                    r#"<text x="{:.0}" y="{:.0}" font-size="12" font-family="sans-serif">{}: {e}</text>"#,
+                    ox + 4.0,
+                    oy + 14.0,
+                    r.ch
+                );
             }
         }
         if let Some(t) = &r.template {
             draw_template(&mut svg, t, CELL, oy);
         }
     }
-    let _ = writeln!(svg, r#"<text x="4" y="{:.0}" font-size="12" font-family="sans-serif">left: glyph (grey), strokes found, skeleton, registered medians (dashed), outline samples by stroke · right: template</text>"#, h - 8.0);
+    let _ = writeln!(
+        svg,
+        r#"<text x="4" y="{:.0}" font-size="12" font-family="sans-serif">left: glyph (grey), strokes found, skeleton, registered medians (dashed), outline samples by stroke · right: template</text>"#,
+        h - 8.0
+    );
     svg.push_str("</svg>\n");
     svg
 }

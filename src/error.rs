@@ -14,14 +14,18 @@ pub enum Error {
     },
     #[error("{path} is not a font zimorph can read ({reason}); give a TrueType/OpenType font (.ttf, .otf) or a collection (.ttc)")]
     NotAFont { path: PathBuf, reason: String },
-    #[error("{path} has no face #{index}; it holds {count} face(s): {faces}; pick one with {path}#N")]
+    #[error(
+        "{path} has no face #{index}; it holds {count} face(s): {faces}; pick one with {path}#N"
+    )]
     FaceOutOfRange {
         path: PathBuf,
         index: u32,
         count: u32,
         faces: String,
     },
-    #[error("bad font argument {arg:?}: {reason}; write PATH or PATH#N (N = face index in a .ttc)")]
+    #[error(
+        "bad font argument {arg:?}: {reason}; write PATH or PATH#N (N = face index in a .ttc)"
+    )]
     FontSpec { arg: String, reason: String },
     #[error("bad charset {spec:?}: {reason}; use gb2312, gb2312-hanzi, gb2312-symbols, chars:STRING or file:PATH")]
     Charset { spec: String, reason: String },

@@ -6,8 +6,8 @@
 
 use i_overlay::core::fill_rule::FillRule;
 use i_overlay::core::overlay_rule::OverlayRule;
-use i_overlay::float::single::SingleFloatOverlay;
 use i_overlay::float::simplify::SimplifyShape;
+use i_overlay::float::single::SingleFloatOverlay;
 use kurbo::{BezPath, PathEl, Point};
 
 /// A closed polygon; the last point is not a repeat of the first.
@@ -77,7 +77,10 @@ pub fn resample_closed(ring: &[Point], step: f64) -> Polygon {
             let t = total * k as f64 / m as f64;
             let i = s.partition_point(|&v| v <= t).clamp(1, n) - 1;
             let seg = s[i + 1] - s[i];
-            ring[i].lerp(ring[(i + 1) % n], if seg > 0.0 { (t - s[i]) / seg } else { 0.0 })
+            ring[i].lerp(
+                ring[(i + 1) % n],
+                if seg > 0.0 { (t - s[i]) / seg } else { 0.0 },
+            )
         })
         .collect()
 }
@@ -100,7 +103,10 @@ pub fn net_area(polys: &[Polygon]) -> f64 {
 }
 
 fn to_rings(polys: &[Polygon]) -> Vec<Vec<[f64; 2]>> {
-    polys.iter().map(|p| p.iter().map(|q| [q.x, q.y]).collect()).collect()
+    polys
+        .iter()
+        .map(|p| p.iter().map(|q| [q.x, q.y]).collect())
+        .collect()
 }
 
 fn from_shapes(shapes: Vec<Vec<Vec<[f64; 2]>>>) -> Vec<Polygon> {
@@ -170,7 +176,11 @@ pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {
     let inter = if ua.is_empty() || ub.is_empty() {
         0.0
     } else {
-        shapes_area(&to_rings(&ua).overlay(&to_rings(&ub), OverlayRule::Intersect, FillRule::NonZero))
+        shapes_area(&to_rings(&ua).overlay(
+            &to_rings(&ub),
+            OverlayRule::Intersect,
+            FillRule::NonZero,
+        ))
     };
     let uni = area_a + area_b - inter;
     if uni <= 0.0 {
@@ -190,7 +200,12 @@ mod tests {
     use super::*;
 
     fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
-        vec![Point::new(x0, y0), Point::new(x1, y0), Point::new(x1, y1), Point::new(x0, y1)]
+        vec![
+            Point::new(x0, y0),
+            Point::new(x1, y0),
+            Point::new(x1, y1),
+            Point::new(x0, y1),
+        ]
     }
 
     #[test]

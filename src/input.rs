@@ -27,10 +27,16 @@ impl FontSpec {
                     arg: arg.to_string(),
                     reason: format!("{n:?} is not a face index"),
                 })?;
-                return Ok(FontSpec { path: PathBuf::from(path), index });
+                return Ok(FontSpec {
+                    path: PathBuf::from(path),
+                    index,
+                });
             }
         }
-        Ok(FontSpec { path: PathBuf::from(arg), index: 0 })
+        Ok(FontSpec {
+            path: PathBuf::from(arg),
+            index: 0,
+        })
     }
 }
 
@@ -53,9 +59,14 @@ pub struct FontFile {
 
 impl FontFile {
     pub fn read(spec: &FontSpec) -> Result<Self> {
-        let data = std::fs::read(&spec.path)
-            .map_err(|source| Error::Read { path: spec.path.clone(), source })?;
-        Ok(FontFile { spec: spec.clone(), data })
+        let data = std::fs::read(&spec.path).map_err(|source| Error::Read {
+            path: spec.path.clone(),
+            source,
+        })?;
+        Ok(FontFile {
+            spec: spec.clone(),
+            data,
+        })
     }
 
     /// Reads the file named by a font argument (`PATH` or `PATH#N`).
@@ -126,7 +137,10 @@ pub struct Font<'a> {
 fn face_names(data: &[u8], count: u32) -> String {
     (0..count)
         .map(|i| match Face::parse(data, i) {
-            Ok(face) => format!("#{i} {}", family_name(&face).unwrap_or_else(|| "(unnamed)".into())),
+            Ok(face) => format!(
+                "#{i} {}",
+                family_name(&face).unwrap_or_else(|| "(unnamed)".into())
+            ),
             Err(_) => format!("#{i} (unreadable)"),
         })
         .collect::<Vec<_>>()
@@ -142,7 +156,10 @@ fn name_string(face: &Face, id: u16) -> Option<String> {
         let (rank, text) = if name.is_unicode() {
             let english = name.platform_id == PlatformId::Windows && name.language_id == 0x409;
             (if english { 0 } else { 1 }, name.to_string())
-        } else if name.platform_id == PlatformId::Macintosh && name.encoding_id == 0 && name.name.is_ascii() {
+        } else if name.platform_id == PlatformId::Macintosh
+            && name.encoding_id == 0
+            && name.name.is_ascii()
+        {
             (2, Some(String::from_utf8_lossy(name.name).into_owned()))
         } else {
             continue;
@@ -165,7 +182,10 @@ impl<'a> Font<'a> {
     /// outlines (glyf, CFF or CFF2) and a Unicode character map.
     pub fn parse(file: &'a FontFile) -> Result<Self> {
         let path = &file.spec.path;
-        let not_font = |reason: String| Error::NotAFont { path: path.clone(), reason };
+        let not_font = |reason: String| Error::NotAFont {
+            path: path.clone(),
+            reason,
+        };
         let count = ttf_parser::fonts_in_collection(&file.data);
         if let Some(count) = count {
             if file.spec.index >= count {
@@ -202,23 +222,30 @@ impl<'a> Font<'a> {
         }
         let upem = face.units_per_em();
         if !(16..=16384).contains(&upem) {
-            return Err(not_font(format!("its units per em ({upem}) are out of range")));
+            return Err(not_font(format!(
+                "its units per em ({upem}) are out of range"
+            )));
         }
         // CFF glyphs are in the space of the FontMatrix; ttf-parser does not apply it.
         let cff_scale = tables.cff.and_then(|cff| {
             let m = cff.matrix();
-            let usual = (m.sx - 0.001).abs() < 1e-7 && (m.sy - 0.001).abs() < 1e-7 && m.kx == 0.0 && m.ky == 0.0;
-            (!usual && m.sx.is_finite() && m.sy.is_finite() && m.sx != 0.0 && m.sy != 0.0).then(|| {
-                let k = upem as f64;
-                Affine::new([
-                    m.sx as f64 * k,
-                    m.ky as f64 * k,
-                    m.kx as f64 * k,
-                    m.sy as f64 * k,
-                    m.tx as f64 * k,
-                    m.ty as f64 * k,
-                ])
-            })
+            let usual = (m.sx - 0.001).abs() < 1e-7
+                && (m.sy - 0.001).abs() < 1e-7
+                && m.kx == 0.0
+                && m.ky == 0.0;
+            (!usual && m.sx.is_finite() && m.sy.is_finite() && m.sx != 0.0 && m.sy != 0.0).then(
+                || {
+                    let k = upem as f64;
+                    Affine::new([
+                        m.sx as f64 * k,
+                        m.ky as f64 * k,
+                        m.kx as f64 * k,
+                        m.sy as f64 * k,
+                        m.tx as f64 * k,
+                        m.ty as f64 * k,
+                    ])
+                },
+            )
         });
         let hhea = tables.hhea;
         let os2 = tables.os2;
@@ -229,7 +256,9 @@ impl<'a> Font<'a> {
         });
         let info = FontInfo {
             family: family_name(&face).unwrap_or_else(|| {
-                path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default()
+                path.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default()
             }),
             copyright: name_string(&face, name_id::COPYRIGHT_NOTICE),
             license: name_string(&face, name_id::LICENSE),
@@ -237,17 +266,36 @@ impl<'a> Font<'a> {
             upem,
             format,
             hhea: (hhea.ascender, hhea.descender, hhea.line_gap),
-            typo: os2.map(|o| (o.typographic_ascender(), o.typographic_descender(), o.typographic_line_gap())),
-            win: os2.map(|o| (o.windows_ascender().max(0) as u16, o.windows_descender().unsigned_abs())),
+            typo: os2.map(|o| {
+                (
+                    o.typographic_ascender(),
+                    o.typographic_descender(),
+                    o.typographic_line_gap(),
+                )
+            }),
+            win: os2.map(|o| {
+                (
+                    o.windows_ascender().max(0) as u16,
+                    o.windows_descender().unsigned_abs(),
+                )
+            }),
             weight: os2.map(|o| o.weight().to_number()).unwrap_or(400),
-            fs_type: raw_table(&face, b"OS/2").and_then(|t| t.get(8..10)).map(|b| u16::from_be_bytes([b[0], b[1]])).unwrap_or(0),
+            fs_type: raw_table(&face, b"OS/2")
+                .and_then(|t| t.get(8..10))
+                .map(|b| u16::from_be_bytes([b[0], b[1]]))
+                .unwrap_or(0),
             x_height: os2.and_then(|o| o.x_height()),
             cap_height: os2.and_then(|o| o.capital_height()),
             vertical,
             created: head_date(&face, 20),
             modified: head_date(&face, 28),
         };
-        Ok(Font { file, face, info, cff_scale })
+        Ok(Font {
+            file,
+            face,
+            info,
+            cff_scale,
+        })
     }
 
     /// The glyph the font maps `ch` to, if any (glyph 0 counts as missing).
@@ -280,20 +328,38 @@ impl<'a> Font<'a> {
         if let Some(m) = self.cff_scale {
             path.apply_affine(m);
         }
-        let in_range = |p: Point| p.x.is_finite() && p.y.is_finite() && p.x.abs() < 65536.0 && p.y.abs() < 65536.0;
-        if !path.elements().iter().all(|el| el.end_point().is_none_or(in_range)) {
+        let in_range = |p: Point| {
+            p.x.is_finite() && p.y.is_finite() && p.x.abs() < 65536.0 && p.y.abs() < 65536.0
+        };
+        if !path
+            .elements()
+            .iter()
+            .all(|el| el.end_point().is_none_or(in_range))
+        {
             return Err(GlyphError::OutOfRange { gid });
         }
         let advance = self.face.glyph_hor_advance(id).unwrap_or(0);
         let vertical = match (self.info.vertical, self.face.glyph_ver_advance(id)) {
             (Some(_), Some(adv)) => {
                 let tsb = self.face.glyph_ver_side_bearing(id).unwrap_or(0) as i32;
-                let y_max = if path.elements().is_empty() { 0.0 } else { path.bounding_box().y1 };
-                Some((adv, (tsb + y_max.round() as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16))
+                let y_max = if path.elements().is_empty() {
+                    0.0
+                } else {
+                    path.bounding_box().y1
+                };
+                Some((
+                    adv,
+                    (tsb + y_max.round() as i32).clamp(i16::MIN as i32, i16::MAX as i32) as i16,
+                ))
             }
             _ => None,
         };
-        Ok(Glyph { gid, path, advance, vertical })
+        Ok(Glyph {
+            gid,
+            path,
+            advance,
+            vertical,
+        })
     }
 
     /// The glyph for a character, if the font maps it.
@@ -355,7 +421,11 @@ impl OutlineBuilder for PathSink {
     }
     fn curve_to(&mut self, x1: f32, y1: f32, x2: f32, y2: f32, x: f32, y: f32) {
         let p = Point::new(x as f64, y as f64);
-        self.path.curve_to(Point::new(x1 as f64, y1 as f64), Point::new(x2 as f64, y2 as f64), p);
+        self.path.curve_to(
+            Point::new(x1 as f64, y1 as f64),
+            Point::new(x2 as f64, y2 as f64),
+            p,
+        );
         self.last = Some(p);
     }
     fn close(&mut self) {
@@ -363,7 +433,9 @@ impl OutlineBuilder for PathSink {
             return;
         }
         // Remove a trailing line back to the start: `close` draws it implicitly.
-        if let (Some(start), Some(kurbo::PathEl::LineTo(p))) = (self.start, self.path.elements().last().copied()) {
+        if let (Some(start), Some(kurbo::PathEl::LineTo(p))) =
+            (self.start, self.path.elements().last().copied())
+        {
             if p == start {
                 self.path.pop();
             }

@@ -6,6 +6,7 @@
 #![warn(missing_docs)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 
+pub mod arap;
 pub mod atomic;
 pub mod bench;
 pub mod charset;

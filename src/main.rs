@@ -134,8 +134,19 @@ enum BenchWhat {
 
 fn run(cli: Cli) -> zimorph::Result<()> {
     match cli.command {
-        Command::Convert { font, output, charset, family_name, upem, quiet } => {
-            let opts = zimorph::convert::ConvertOptions { charset: Charset::parse(&charset)?, family_name, upem };
+        Command::Convert {
+            font,
+            output,
+            charset,
+            family_name,
+            upem,
+            quiet,
+        } => {
+            let opts = zimorph::convert::ConvertOptions {
+                charset: Charset::parse(&charset)?,
+                family_name,
+                upem,
+            };
             let start = std::time::Instant::now();
             let s = zimorph::convert::run_convert(&font, &output, &opts)?;
             if !quiet {
@@ -152,7 +163,9 @@ fn run(cli: Cli) -> zimorph::Result<()> {
                 }
             }
         }
-        Command::Templates { action: TemplatesAction::Build { data_dir, output } } => {
+        Command::Templates {
+            action: TemplatesAction::Build { data_dir, output },
+        } => {
             let start = std::time::Instant::now();
             let (templates, r) = zimorph::template_build::build_all(&data_dir)?;
             let bytes = templates.encode();
@@ -166,47 +179,101 @@ fn run(cli: Cli) -> zimorph::Result<()> {
                 start.elapsed().as_secs_f64()
             );
         }
-        Command::Templates { action: TemplatesAction::Show { chars, output } } => {
+        Command::Templates {
+            action: TemplatesAction::Show { chars, output },
+        } => {
             let templates = zimorph::template::Templates::embedded()?;
             let svg = zimorph::draw::template_sheet(templates, &chars)?;
             zimorph::atomic::check_output(&output, &[])?;
             zimorph::atomic::write_atomic(&output, svg.as_bytes())?;
         }
-        Command::Bench { what: BenchWhat::Cpd { font, ch, dump, iterations, repeats } } => {
-            print!("{}", zimorph::bench::cpd(&font, ch, &dump, iterations, repeats)?);
+        Command::Bench {
+            what:
+                BenchWhat::Cpd {
+                    font,
+                    ch,
+                    dump,
+                    iterations,
+                    repeats,
+                },
+        } => {
+            print!(
+                "{}",
+                zimorph::bench::cpd(&font, ch, &dump, iterations, repeats)?
+            );
         }
-        Command::Bench { what: BenchWhat::Decompose { font, truth, limit } } => {
+        Command::Bench {
+            what: BenchWhat::Decompose { font, truth, limit },
+        } => {
             print!("{}", zimorph::bench::decompose(&font, truth, limit)?);
         }
-        Command::Bench { what: BenchWhat::Templates { kaiti, data } } => {
+        Command::Bench {
+            what: BenchWhat::Templates { kaiti, data },
+        } => {
             print!("{}", zimorph::bench::templates(&kaiti, data.as_deref())?);
         }
-        Command::Decompose { font, chars, output } => {
+        Command::Decompose {
+            font,
+            chars,
+            output,
+        } => {
             let file = zimorph::input::FontFile::open(&font)?;
             zimorph::atomic::check_output(&output, &[&file.spec.path])?;
             let f = zimorph::input::Font::parse(&file)?;
             let placement = zimorph::placement::Placement::estimate(&f);
             let templates = zimorph::template::Templates::embedded()?;
             let list: Vec<char> = chars.chars().filter(|c| !c.is_whitespace()).collect();
-            let results = zimorph::decompose::decompose_chars(&f, &placement, templates, &list, &Default::default());
+            let results = zimorph::decompose::decompose_chars(
+                &f,
+                &placement,
+                templates,
+                &list,
+                &Default::default(),
+            );
             for r in &results {
                 match &r.result {
-                    Ok(d) => eprintln!("{}: {} strokes, IoU {:.4}, {} warning(s)", r.ch, d.strokes.len(), d.iou, d.warnings.len()),
+                    Ok(d) => eprintln!(
+                        "{}: {} strokes, IoU {:.4}, {} warning(s)",
+                        r.ch,
+                        d.strokes.len(),
+                        d.iou,
+                        d.warnings.len()
+                    ),
                     Err(e) => eprintln!("{}: not decomposed: {e}", r.ch),
                 }
             }
-            zimorph::atomic::write_atomic(&output, zimorph::draw::decomposition_sheet(&results).as_bytes())?;
+            zimorph::atomic::write_atomic(
+                &output,
+                zimorph::draw::decomposition_sheet(&results).as_bytes(),
+            )?;
         }
-        Command::Compare { a, b, charset, worst } => {
+        Command::Compare {
+            a,
+            b,
+            charset,
+            worst,
+        } => {
             use zimorph::charset::Class;
             use zimorph::input::{Font, FontFile};
             let charset = Charset::parse(&charset)?;
             let (fa, fb) = (FontFile::open(&a)?, FontFile::open(&b)?);
             let (fa, fb) = (Font::parse(&fa)?, Font::parse(&fb)?);
             let c = zimorph::compare::compare_fonts(&fa, &fb, &charset);
-            println!("{} glyphs compared, {} in only one font or unreadable", c.glyphs.len(), c.unmatched);
-            for (label, class) in [("all", None), ("hanzi", Some(Class::Hanzi)), ("symbols", Some(Class::Symbol))] {
-                let n = c.glyphs.iter().filter(|g| class.is_none_or(|k| g.class == k)).count();
+            println!(
+                "{} glyphs compared, {} in only one font or unreadable",
+                c.glyphs.len(),
+                c.unmatched
+            );
+            for (label, class) in [
+                ("all", None),
+                ("hanzi", Some(Class::Hanzi)),
+                ("symbols", Some(Class::Symbol)),
+            ] {
+                let n = c
+                    .glyphs
+                    .iter()
+                    .filter(|g| class.is_none_or(|k| g.class == k))
+                    .count();
                 if n > 0 {
                     println!(
                         "{label:8} n={n:5}  IoU mean {:.4}  p5 {:.4}  min {:.4}",
@@ -216,7 +283,11 @@ fn run(cli: Cli) -> zimorph::Result<()> {
                     );
                 }
             }
-            let list: Vec<String> = c.worst(worst).iter().map(|g| format!("{} {:.4}", g.ch, g.iou)).collect();
+            let list: Vec<String> = c
+                .worst(worst)
+                .iter()
+                .map(|g| format!("{} {:.4}", g.ch, g.iou))
+                .collect();
             println!("worst: {}", list.join(", "));
         }
     }

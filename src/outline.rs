@@ -34,7 +34,10 @@ impl Outline {
 
     /// Every contour resampled to points about `step` apart (each contour keeps at least 3).
     pub fn resampled(&self, step: f64) -> Vec<Polygon> {
-        self.contours.iter().map(|c| resample_closed(c, step)).collect()
+        self.contours
+            .iter()
+            .map(|c| resample_closed(c, step))
+            .collect()
     }
 
     /// The nearest point on the outline to `p`, with the contour index, the edge index and the
@@ -52,7 +55,16 @@ impl Outline {
                     let len = d.hypot().max(1e-12);
                     let normal = kurbo::Vec2::new(d.y / len, -d.x / len);
                     let q = a.lerp(b, near.t);
-                    best = Some((near.distance_sq, OutlinePoint { point: q, contour: ci, edge: i, t: near.t, normal }));
+                    best = Some((
+                        near.distance_sq,
+                        OutlinePoint {
+                            point: q,
+                            contour: ci,
+                            edge: i,
+                            t: near.t,
+                            normal,
+                        },
+                    ));
                 }
             }
         }
@@ -71,4 +83,3 @@ pub struct OutlinePoint {
     /// Outward unit normal of that edge.
     pub normal: kurbo::Vec2,
 }
-

@@ -19,7 +19,9 @@ use write_fonts::tables::os2::{Os2, SelectionFlags};
 use write_fonts::tables::post::Post;
 use write_fonts::tables::vhea::Vhea;
 use write_fonts::tables::vmtx::{LongMetric, Vmtx};
-use write_fonts::types::{FWord, Fixed, GlyphId, LongDateTime, NameId, Tag, UfWord, Version16Dot16};
+use write_fonts::types::{
+    FWord, Fixed, GlyphId, LongDateTime, NameId, Tag, UfWord, Version16Dot16,
+};
 use write_fonts::FontBuilder;
 
 /// Maximum distance, in font units, between a cubic and the quadratic spline that replaces it.
@@ -44,7 +46,9 @@ impl OutGlyph {
         OutGlyph {
             path,
             advance: u(self.advance),
-            vertical: self.vertical.map(|(a, o)| (u(a), (o as f64 * k).round().clamp(-32768.0, 32767.0) as i16)),
+            vertical: self
+                .vertical
+                .map(|(a, o)| (u(a), (o as f64 * k).round().clamp(-32768.0, 32767.0) as i16)),
         }
     }
 }
@@ -147,7 +151,11 @@ pub fn snap_to_grid(path: &BezPath) -> BezPath {
 fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
     use kurbo::{Point, Vec2};
     let closed = matches!(els.last(), Some(PathEl::ClosePath));
-    let segs: Vec<PathEl> = els.iter().copied().filter(|e| !matches!(e, PathEl::ClosePath)).collect();
+    let segs: Vec<PathEl> = els
+        .iter()
+        .copied()
+        .filter(|e| !matches!(e, PathEl::ClosePath))
+        .collect();
     let n = segs.len();
     let ctrl = |k: usize| match segs[k] {
         PathEl::QuadTo(c, _) => Some(c),
@@ -161,10 +169,19 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
             let p0 = if k == 0 { start } else { end(k - 1) };
             let d = end(k) - p0;
             let d = if d.hypot2() > 1e-12 { d } else { c - p0 };
-            let normal = if d.hypot2() > 1e-12 { Vec2::new(-d.y, d.x).normalize() } else { Vec2::new(0.0, 0.0) };
+            let normal = if d.hypot2() > 1e-12 {
+                Vec2::new(-d.y, d.x).normalize()
+            } else {
+                Vec2::new(0.0, 0.0)
+            };
             let (fx, fy) = (c.x.floor(), c.y.floor());
             let mut best = (f64::INFINITY, c.round());
-            for (x, y) in [(fx, fy), (fx + 1.0, fy), (fx, fy + 1.0), (fx + 1.0, fy + 1.0)] {
+            for (x, y) in [
+                (fx, fy),
+                (fx + 1.0, fy),
+                (fx, fy + 1.0),
+                (fx + 1.0, fy + 1.0),
+            ] {
                 let q = Point::new(x, y);
                 let cost = (q - c).dot(normal).abs() + 1e-3 * (q - c).hypot();
                 if cost < best.0 {
@@ -176,12 +193,25 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
     }
     // An on-curve point between two off-curve points that is their midpoint stays implied.
     let implied = |k: usize| -> Option<Point> {
-        let next = if k + 1 < n { k + 1 } else if closed { 0 } else { return None };
-        let (Some(c0), Some(c1)) = (ctrl(k), ctrl(next)) else { return None };
+        let next = if k + 1 < n {
+            k + 1
+        } else if closed {
+            0
+        } else {
+            return None;
+        };
+        let (Some(c0), Some(c1)) = (ctrl(k), ctrl(next)) else {
+            return None;
+        };
         let p = end(k);
-        ((p - c0.midpoint(c1)).hypot() < 1e-6).then(|| snapped[k].unwrap().midpoint(snapped[next].unwrap()))
+        ((p - c0.midpoint(c1)).hypot() < 1e-6)
+            .then(|| snapped[k].unwrap().midpoint(snapped[next].unwrap()))
     };
-    let first = if closed && n > 0 && end(n - 1) == start { implied(n - 1) } else { None };
+    let first = if closed && n > 0 && end(n - 1) == start {
+        implied(n - 1)
+    } else {
+        None
+    };
     out.move_to(first.unwrap_or_else(|| start.round()));
     for k in 0..n {
         let p = if closed && k == n - 1 && end(k) == start {
@@ -204,8 +234,10 @@ fn simple_glyph(gid: u16, path: &BezPath) -> Result<WGlyph, GlyphError> {
         return Ok(WGlyph::Empty);
     }
     let tt = to_truetype_path(path);
-    let mut g = SimpleGlyph::from_bezpath(&tt)
-        .map_err(|e| GlyphError::Unwritable { gid, reason: format!("{e:?}") })?;
+    let mut g = SimpleGlyph::from_bezpath(&tt).map_err(|e| GlyphError::Unwritable {
+        gid,
+        reason: format!("{e:?}"),
+    })?;
     g.recompute_bounding_box();
     if g.contours.is_empty() {
         return Ok(WGlyph::Empty);
@@ -219,7 +251,11 @@ fn name_records(meta: &FontMeta) -> Vec<NameRecord> {
         .filter(|c| c.is_ascii_alphanumeric() || *c == '-')
         .take(63)
         .collect();
-    let postscript = if postscript.trim_matches('-').is_empty() { "zimorph-Regular".to_string() } else { postscript };
+    let postscript = if postscript.trim_matches('-').is_empty() {
+        "zimorph-Regular".to_string()
+    } else {
+        postscript
+    };
     let mut entries: Vec<(u16, String)> = vec![
         (0, meta.copyright.clone()),
         (1, meta.family.clone()),
@@ -249,7 +285,10 @@ fn name_records(meta: &FontMeta) -> Vec<NameRecord> {
 pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) -> Result<Vec<u8>> {
     let err = |e: String| Error::Build(e);
     if glyphs.is_empty() || glyphs.len() > u16::MAX as usize {
-        return Err(err(format!("a font needs 1 to 65535 glyphs, got {}", glyphs.len())));
+        return Err(err(format!(
+            "a font needs 1 to 65535 glyphs, got {}",
+            glyphs.len()
+        )));
     }
     let mut builder = GlyfLocaBuilder::new();
     let mut bbox: Option<Bbox> = None;
@@ -336,7 +375,11 @@ pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) ->
         num_glyphs,
     );
     let hmtx = Hmtx::new(
-        glyphs.iter().zip(&lsbs).map(|(g, &lsb)| LongMetric::new(g.advance, lsb)).collect(),
+        glyphs
+            .iter()
+            .zip(&lsbs)
+            .map(|(g, &lsb)| LongMetric::new(g.advance, lsb))
+            .collect(),
         Vec::new(),
     );
     let mut maxp = Maxp::new(num_glyphs);
@@ -357,16 +400,38 @@ pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) ->
     let mut mappings: Vec<(char, GlyphId)> = Vec::with_capacity(cmap.len());
     for &(ch, gid) in cmap {
         if gid as usize >= glyphs.len() {
-            return Err(err(format!("cmap maps U+{:04X} to missing glyph {gid}", ch as u32)));
+            return Err(err(format!(
+                "cmap maps U+{:04X} to missing glyph {gid}",
+                ch as u32
+            )));
         }
         mappings.push((ch, GlyphId::new(gid as u32)));
     }
-    let cmap_table = Cmap::from_mappings(mappings.iter().copied()).map_err(|e| err(format!("{e:?}")))?;
-    let first_char = cmap.iter().map(|c| c.0 as u32).min().unwrap_or(0).min(0xFFFF) as u16;
-    let last_char = cmap.iter().map(|c| c.0 as u32).max().unwrap_or(0).min(0xFFFF) as u16;
+    let cmap_table =
+        Cmap::from_mappings(mappings.iter().copied()).map_err(|e| err(format!("{e:?}")))?;
+    let first_char = cmap
+        .iter()
+        .map(|c| c.0 as u32)
+        .min()
+        .unwrap_or(0)
+        .min(0xFFFF) as u16;
+    let last_char = cmap
+        .iter()
+        .map(|c| c.0 as u32)
+        .max()
+        .unwrap_or(0)
+        .min(0xFFFF) as u16;
 
-    let widths: Vec<u32> = glyphs.iter().map(|g| g.advance as u32).filter(|&a| a > 0).collect();
-    let avg = if widths.is_empty() { 0 } else { widths.iter().sum::<u32>() / widths.len() as u32 };
+    let widths: Vec<u32> = glyphs
+        .iter()
+        .map(|g| g.advance as u32)
+        .filter(|&a| a > 0)
+        .collect();
+    let avg = if widths.is_empty() {
+        0
+    } else {
+        widths.iter().sum::<u32>() / widths.len() as u32
+    };
     let (u1, u2, u3) = unicode_ranges(cmap.iter().map(|c| c.0));
     let os2 = Os2 {
         x_avg_char_width: avg.min(i16::MAX as u32) as i16,
@@ -437,10 +502,12 @@ pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) ->
             let tsb = match e {
                 Some((_, _, y0, y1)) => {
                     let tsb = (origin as i32 - *y1 as i32).clamp(-32768, 32767) as i16;
-                    let bsb = (adv as i32 - tsb as i32 - (*y1 as i32 - *y0 as i32)).clamp(-32768, 32767) as i16;
+                    let bsb = (adv as i32 - tsb as i32 - (*y1 as i32 - *y0 as i32))
+                        .clamp(-32768, 32767) as i16;
                     min_tsb = min_tsb.min(tsb);
                     min_bsb = min_bsb.min(bsb);
-                    max_y_extent = max_y_extent.max((tsb as i32 + (*y1 as i32 - *y0 as i32)).clamp(-32768, 32767) as i16);
+                    max_y_extent = max_y_extent
+                        .max((tsb as i32 + (*y1 as i32 - *y0 as i32)).clamp(-32768, 32767) as i16);
                     tsb
                 }
                 None => 0,
@@ -545,7 +612,9 @@ impl FontMeta {
             weight: info.weight,
             fs_type: info.fs_type,
             x_height: info.x_height.unwrap_or((info.upem as i32 / 2) as i16),
-            cap_height: info.cap_height.unwrap_or((info.upem as i32 * 7 / 10) as i16),
+            cap_height: info
+                .cap_height
+                .unwrap_or((info.upem as i32 * 7 / 10) as i16),
             vertical: info.vertical.map(|v| (v.ascender, v.descender, v.line_gap)),
             created: info.created,
             modified: info.modified,

@@ -47,7 +47,9 @@ impl Placement {
 
     /// Estimates the placement of `font` from the ink boxes of its GB2312 hanzi.
     pub fn estimate(font: &Font) -> Placement {
-        let present: Vec<u16> = charset::gb2312_hanzi().filter_map(|c| font.glyph_index(c)).collect();
+        let present: Vec<u16> = charset::gb2312_hanzi()
+            .filter_map(|c| font.glyph_index(c))
+            .collect();
         let step = present.len().div_ceil(MAX_SAMPLES).max(1);
         let mut boxes: Vec<Rect> = present
             .iter()
@@ -67,7 +69,11 @@ impl Placement {
             };
         }
         let ink = median_box(&mut boxes);
-        Placement { to_box: map_rect(ink, TEMPLATE_INK_BOX), basis: Basis::InkStatistics { hanzi: boxes.len() }, ink_box: Some(ink) }
+        Placement {
+            to_box: map_rect(ink, TEMPLATE_INK_BOX),
+            basis: Basis::InkStatistics { hanzi: boxes.len() },
+            ink_box: Some(ink),
+        }
     }
 }
 
@@ -84,7 +90,12 @@ fn median(v: &mut [f64]) -> f64 {
 /// The box whose sides are the medians of the boxes' sides.
 pub fn median_box(boxes: &mut [Rect]) -> Rect {
     let side = |f: fn(&Rect) -> f64| median(&mut boxes.iter().map(f).collect::<Vec<_>>());
-    Rect::new(side(|r| r.x0), side(|r| r.y0), side(|r| r.x1), side(|r| r.y1))
+    Rect::new(
+        side(|r| r.x0),
+        side(|r| r.y0),
+        side(|r| r.x1),
+        side(|r| r.y1),
+    )
 }
 
 /// The axis-aligned affine map taking rectangle `from` onto `to`.

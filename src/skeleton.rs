@@ -27,12 +27,30 @@ pub struct Skeleton {
 
 /// The chordal axis of an outline.
 pub fn skeleton(outline: &Outline) -> Skeleton {
-    let rings = outline.resampled(OUTLINE_STEP);
+    // Rounding to the grid can make two constraints meet; another spacing avoids it.
+    for step in [
+        OUTLINE_STEP,
+        OUTLINE_STEP * 0.93,
+        OUTLINE_STEP * 1.07,
+        OUTLINE_STEP * 0.81,
+    ] {
+        if let Some(s) = skeleton_at(outline, step) {
+            return s;
+        }
+    }
+    Skeleton::default()
+}
+
+fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
+    let rings = outline.resampled(step);
     // Snap to a 1/64 grid and drop repeats so that constraints never meet in a point.
     let rings: Vec<Vec<Point>> = rings
         .into_iter()
         .map(|r| {
-            let mut r: Vec<Point> = r.into_iter().map(|p| Point::new((p.x * 64.0).round() / 64.0, (p.y * 64.0).round() / 64.0)).collect();
+            let mut r: Vec<Point> = r
+                .into_iter()
+                .map(|p| Point::new((p.x * 64.0).round() / 64.0, (p.y * 64.0).round() / 64.0))
+                .collect();
             r.dedup();
             while r.len() > 1 && r.first() == r.last() {
                 r.pop();
@@ -43,10 +61,8 @@ pub fn skeleton(outline: &Outline) -> Skeleton {
         .collect();
     let refs: Vec<&[Point]> = rings.iter().map(|r| r.as_slice()).collect();
     let pts: Vec<Point> = rings.iter().flatten().copied().collect();
-    let Ok(tris) = triangulate_rings(&refs) else {
-        return Skeleton::default();
-    };
-    chordal_axis(&pts, &tris)
+    let tris = triangulate_rings(&refs).ok()?;
+    Some(chordal_axis(&pts, &tris))
 }
 
 fn key(a: u32, b: u32) -> (u32, u32) {
@@ -58,7 +74,10 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     let mut edge_tris: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
-            edge_tris.entry(key(tri[k], tri[(k + 1) % 3])).or_default().push(t);
+            edge_tris
+                .entry(key(tri[k], tri[(k + 1) % 3]))
+                .or_default()
+                .push(t);
         }
     }
     let internal = |a: u32, b: u32| edge_tris.get(&key(a, b)).is_some_and(|v| v.len() == 2);
@@ -77,21 +96,33 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         adj.entry(b).or_default().push(a);
     };
     for (t, tri) in tris.iter().enumerate() {
-        let edges: Vec<(u32, u32)> = (0..3).map(|k| (tri[k], tri[(k + 1) % 3])).filter(|&(a, b)| internal(a, b)).collect();
+        let edges: Vec<(u32, u32)> = (0..3)
+            .map(|k| (tri[k], tri[(k + 1) % 3]))
+            .filter(|&(a, b)| internal(a, b))
+            .collect();
         let centre = Point::new(
             (pts[tri[0] as usize].x + pts[tri[1] as usize].x + pts[tri[2] as usize].x) / 3.0,
             (pts[tri[0] as usize].y + pts[tri[1] as usize].y + pts[tri[2] as usize].y) / 3.0,
         );
         for &(a, b) in &edges {
             pos.insert(Node::Edge(key(a, b)), mid(a, b));
-            width.insert(Node::Edge(key(a, b)), (pts[a as usize] - pts[b as usize]).hypot());
+            width.insert(
+                Node::Edge(key(a, b)),
+                (pts[a as usize] - pts[b as usize]).hypot(),
+            );
         }
         match edges.len() {
-            2 => link(Node::Edge(key(edges[0].0, edges[0].1)), Node::Edge(key(edges[1].0, edges[1].1)), &mut adj),
+            2 => link(
+                Node::Edge(key(edges[0].0, edges[0].1)),
+                Node::Edge(key(edges[1].0, edges[1].1)),
+                &mut adj,
+            ),
             1 | 3 => {
                 let c = Node::Centre(t);
                 pos.insert(c, centre);
-                let w = (0..3).map(|k| (pts[tri[k] as usize] - pts[tri[(k + 1) % 3] as usize]).hypot()).fold(0.0, f64::max);
+                let w = (0..3)
+                    .map(|k| (pts[tri[k] as usize] - pts[tri[(k + 1) % 3] as usize]).hypot())
+                    .fold(0.0, f64::max);
                 width.insert(c, w);
                 adj.entry(c).or_default();
                 for &(a, b) in &edges {
@@ -104,7 +135,11 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     // Prune spurs: a branch from a degree-1 node to the first node of degree ≥ 3, shorter than
     // the width there.
     let mut removed: std::collections::HashSet<Node> = std::collections::HashSet::new();
-    let mut ends: Vec<Node> = adj.iter().filter(|(_, v)| v.len() == 1).map(|(k, _)| *k).collect();
+    let mut ends: Vec<Node> = adj
+        .iter()
+        .filter(|(_, v)| v.len() == 1)
+        .map(|(k, _)| *k)
+        .collect();
     ends.sort_by(|a, b| {
         let (pa, pb) = (pos[a], pos[b]);
         pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
@@ -115,7 +150,11 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         let mut prev: Option<Node> = None;
         let mut cur = end;
         loop {
-            let next: Vec<Node> = adj[&cur].iter().copied().filter(|n| Some(*n) != prev && !removed.contains(n)).collect();
+            let next: Vec<Node> = adj[&cur]
+                .iter()
+                .copied()
+                .filter(|n| Some(*n) != prev && !removed.contains(n))
+                .collect();
             if next.len() != 1 {
                 break;
             }
@@ -135,7 +174,13 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     }
     // Trim free ends: near a stroke's end the midpoints drift towards one of its corners; cut each
     // free end back by most of the stroke width, measured as the median chord along the branch.
-    let mut ends: Vec<Node> = adj.keys().copied().filter(|n| !removed.contains(n) && adj[n].iter().filter(|m| !removed.contains(m)).count() == 1).collect();
+    let mut ends: Vec<Node> = adj
+        .keys()
+        .copied()
+        .filter(|n| {
+            !removed.contains(n) && adj[n].iter().filter(|m| !removed.contains(m)).count() == 1
+        })
+        .collect();
     ends.sort_by(|a, b| {
         let (pa, pb) = (pos[a], pos[b]);
         pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
@@ -149,7 +194,11 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
                 if let (Node::Edge(_), Some(w)) = (cur, width.get(&cur)) {
                     chords.push(*w);
                 }
-                let next: Vec<Node> = adj[&cur].iter().copied().filter(|n| Some(*n) != prev && !removed.contains(n)).collect();
+                let next: Vec<Node> = adj[&cur]
+                    .iter()
+                    .copied()
+                    .filter(|n| Some(*n) != prev && !removed.contains(n))
+                    .collect();
                 if next.len() != 1 || chords.len() > 200 {
                     break;
                 }
@@ -164,7 +213,11 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         let mut cur = end;
         let mut len = 0.0;
         loop {
-            let live_next: Vec<Node> = adj[&cur].iter().copied().filter(|n| Some(*n) != prev && !removed.contains(n)).collect();
+            let live_next: Vec<Node> = adj[&cur]
+                .iter()
+                .copied()
+                .filter(|n| Some(*n) != prev && !removed.contains(n))
+                .collect();
             let deg = adj[&cur].iter().filter(|m| !removed.contains(m)).count();
             if deg > 2 || live_next.len() != 1 {
                 break;
@@ -191,7 +244,12 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
     });
     let mut branches = Vec::new();
-    for start in nodes.iter().copied().filter(|n| degree(n) != 2).chain(nodes.iter().copied()) {
+    for start in nodes
+        .iter()
+        .copied()
+        .filter(|n| degree(n) != 2)
+        .chain(nodes.iter().copied())
+    {
         for &first in adj[&start].iter().filter(|m| live(m)) {
             if visited.contains(&(start, first)) {
                 continue;
@@ -205,7 +263,9 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
                 if degree(&cur) != 2 || cur == start {
                     break;
                 }
-                let Some(&next) = adj[&cur].iter().find(|m| live(m) && **m != prev) else { break };
+                let Some(&next) = adj[&cur].iter().find(|m| live(m) && **m != prev) else {
+                    break;
+                };
                 if visited.contains(&(cur, next)) {
                     break;
                 }
@@ -236,7 +296,11 @@ pub fn sample_polyline(line: &[Point], step: f64) -> Vec<(Point, Vec2)> {
     (0..n)
         .map(|i| {
             let d = pts[(i + 1).min(n - 1)] - pts[i.saturating_sub(1)];
-            let tangent = if d.hypot() > 1e-12 { d / d.hypot() } else { Vec2::ZERO };
+            let tangent = if d.hypot() > 1e-12 {
+                d / d.hypot()
+            } else {
+                Vec2::ZERO
+            };
             (pts[i], tangent)
         })
         .collect()
@@ -247,26 +311,51 @@ mod tests {
     use super::*;
 
     fn outline(rings: Vec<Vec<(f64, f64)>>) -> Outline {
-        Outline { contours: rings.into_iter().map(|r| r.into_iter().map(|(x, y)| Point::new(x, y)).collect()).collect() }
+        Outline {
+            contours: rings
+                .into_iter()
+                .map(|r| r.into_iter().map(|(x, y)| Point::new(x, y)).collect())
+                .collect(),
+        }
     }
 
     #[test]
     fn a_bar_has_its_centre_line_as_axis() {
-        let o = outline(vec![vec![(0.0, 0.0), (400.0, 0.0), (400.0, 40.0), (0.0, 40.0)]]);
+        let o = outline(vec![vec![
+            (0.0, 0.0),
+            (400.0, 0.0),
+            (400.0, 40.0),
+            (0.0, 40.0),
+        ]]);
         let s = skeleton(&o);
         assert!(!s.points.is_empty());
         for (p, _) in &s.points {
             assert!((p.y - 20.0).abs() < 4.0, "{p:?} off the centre line");
         }
-        let (x0, x1) = s.points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, (p, _)| (a.0.min(p.x), a.1.max(p.x)));
+        let (x0, x1) = s
+            .points
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, (p, _)| {
+                (a.0.min(p.x), a.1.max(p.x))
+            });
         assert!(x0 < 30.0 && x1 > 370.0, "axis spans {x0}..{x1}");
     }
 
     #[test]
     fn a_cross_has_a_junction_and_four_arms() {
         let o = outline(vec![vec![
-            (180.0, 0.0), (220.0, 0.0), (220.0, 180.0), (400.0, 180.0), (400.0, 220.0), (220.0, 220.0),
-            (220.0, 400.0), (180.0, 400.0), (180.0, 220.0), (0.0, 220.0), (0.0, 180.0), (180.0, 180.0),
+            (180.0, 0.0),
+            (220.0, 0.0),
+            (220.0, 180.0),
+            (400.0, 180.0),
+            (400.0, 220.0),
+            (220.0, 220.0),
+            (220.0, 400.0),
+            (180.0, 400.0),
+            (180.0, 220.0),
+            (0.0, 220.0),
+            (0.0, 180.0),
+            (180.0, 180.0),
         ]]);
         let s = skeleton(&o);
         for (p, _) in &s.points {
@@ -275,8 +364,16 @@ mod tests {
             assert!(on_h || on_v, "{p:?} is off both bars");
         }
         // All four arms reach near their ends.
-        for end in [Point::new(20.0, 200.0), Point::new(380.0, 200.0), Point::new(200.0, 20.0), Point::new(200.0, 380.0)] {
-            assert!(s.points.iter().any(|(p, _)| (*p - end).hypot() < 30.0), "no axis near {end:?}");
+        for end in [
+            Point::new(20.0, 200.0),
+            Point::new(380.0, 200.0),
+            Point::new(200.0, 20.0),
+            Point::new(200.0, 380.0),
+        ] {
+            assert!(
+                s.points.iter().any(|(p, _)| (*p - end).hypot() < 30.0),
+                "no axis near {end:?}"
+            );
         }
     }
 
@@ -287,7 +384,11 @@ mod tests {
         let inner = vec![(40.0, 40.0), (40.0, 260.0), (260.0, 260.0), (260.0, 40.0)];
         let s = skeleton(&outline(vec![outer, inner]));
         for (p, _) in &s.points {
-            let d = (p.x - 20.0).abs().min((p.x - 280.0).abs()).min((p.y - 20.0).abs()).min((p.y - 280.0).abs());
+            let d = (p.x - 20.0)
+                .abs()
+                .min((p.x - 280.0).abs())
+                .min((p.y - 20.0).abs())
+                .min((p.y - 280.0).abs());
             assert!(d < 8.0, "{p:?} is off the ring's axis");
         }
     }

@@ -14,8 +14,8 @@
 //! two fonts decomposed against the same template are compatible by construction.
 
 use crate::cpd::{self, CpdParams};
-use crate::geometry::{iou, signed_area, Polygon};
 use crate::geometry::resample_closed;
+use crate::geometry::{iou, signed_area, Polygon};
 use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
@@ -90,15 +90,27 @@ pub struct DecomposeParams {
     pub nonrigid: CpdParams,
 }
 
-
-
 impl Default for DecomposeParams {
     fn default() -> Self {
         DecomposeParams {
             // Placement has aligned the ink boxes: start at a misalignment of ~0.3 (about 75
             // template units), not at the spread of the whole character.
-            affine: CpdParams { w: 0.1, max_iterations: 50, tolerance: 1e-5, sigma2: Some(0.09), ..CpdParams::default() },
-            nonrigid: CpdParams { w: 0.1, beta: 1.0, lambda: 2.0, max_iterations: 60, tolerance: 1e-5, rank: 40, sigma2: Some(0.03) },
+            affine: CpdParams {
+                w: 0.1,
+                max_iterations: 50,
+                tolerance: 1e-5,
+                sigma2: Some(0.09),
+                ..CpdParams::default()
+            },
+            nonrigid: CpdParams {
+                w: 0.1,
+                beta: 1.0,
+                lambda: 2.0,
+                max_iterations: 60,
+                tolerance: 1e-5,
+                rank: 40,
+                sigma2: Some(0.03),
+            },
         }
     }
 }
@@ -120,7 +132,13 @@ struct Samples {
 
 impl Samples {
     fn new(outline: &Outline) -> Samples {
-        let mut s = Samples { pts: Vec::new(), normal: Vec::new(), contour: Vec::new(), arc: Vec::new(), rings: Vec::new() };
+        let mut s = Samples {
+            pts: Vec::new(),
+            normal: Vec::new(),
+            contour: Vec::new(),
+            arc: Vec::new(),
+            rings: Vec::new(),
+        };
         for (ci, c) in outline.contours.iter().enumerate() {
             let ring = resample_closed(c, SAMPLE_STEP);
             let n = ring.len();
@@ -148,7 +166,11 @@ impl Samples {
         let arcs = &self.arc[start..start + n];
         let i = arcs.partition_point(|&v| v <= a).clamp(1, n) - 1;
         let next_arc = if i + 1 < n { arcs[i + 1] } else { len };
-        let f = if next_arc > arcs[i] { (a - arcs[i]) / (next_arc - arcs[i]) } else { 0.0 };
+        let f = if next_arc > arcs[i] {
+            (a - arcs[i]) / (next_arc - arcs[i])
+        } else {
+            0.0
+        };
         self.pts[start + i].lerp(self.pts[start + (i + 1) % n], f)
     }
 }
@@ -173,7 +195,11 @@ fn boundary_distance(poly: &[Point], p: Point) -> (f64, Vec2) {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         let ab = b - a;
         let l2 = ab.hypot2();
-        let t = if l2 > 0.0 { ((p - a).dot(ab) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if l2 > 0.0 {
+            ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         let d = (p - a.lerp(b, t)).hypot2();
         if d < best.0 {
             let l = l2.sqrt().max(1e-12);
@@ -184,11 +210,18 @@ fn boundary_distance(poly: &[Point], p: Point) -> (f64, Vec2) {
 }
 
 /// The polygon with every vertex that lies outside the glyph moved to the nearest outline sample.
-fn clamp_inside(poly: &[Point], outline: &Outline, grid: &SampleGrid, samples: &Samples) -> Vec<Point> {
+fn clamp_inside(
+    poly: &[Point],
+    outline: &Outline,
+    grid: &SampleGrid,
+    samples: &Samples,
+) -> Vec<Point> {
     let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
     poly.iter()
         .map(|&p| {
-            let Some(q) = grid.nearest(samples, p) else { return p };
+            let Some(q) = grid.nearest(samples, p) else {
+                return p;
+            };
             // On the outline already (within a unit), or inside: stays.
             if (q - p).hypot2() < 1.0 || crate::triangulate::winding(&rings, p) != 0 {
                 p
@@ -210,7 +243,12 @@ struct SampleGrid {
 
 impl SampleGrid {
     fn new(samples: &Samples, cell: f64) -> SampleGrid {
-        let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
         for p in &samples.pts {
             x0 = x0.min(p.x);
             y0 = y0.min(p.y);
@@ -218,7 +256,13 @@ impl SampleGrid {
             y1 = y1.max(p.y);
         }
         if !x0.is_finite() {
-            return SampleGrid { origin: Point::ZERO, cell, cols: 0, rows: 0, cells: Vec::new() };
+            return SampleGrid {
+                origin: Point::ZERO,
+                cell,
+                cols: 0,
+                rows: 0,
+                cells: Vec::new(),
+            };
         }
         let cols = (((x1 - x0) / cell).floor() as usize + 1).min(4096);
         let rows = (((y1 - y0) / cell).floor() as usize + 1).min(4096);
@@ -228,7 +272,13 @@ impl SampleGrid {
             let cy = (((p.y - y0) / cell) as usize).min(rows - 1);
             cells[cy * cols + cx].push(i as u32);
         }
-        SampleGrid { origin: Point::new(x0, y0), cell, cols, rows, cells }
+        SampleGrid {
+            origin: Point::new(x0, y0),
+            cell,
+            cols,
+            rows,
+            cells,
+        }
     }
 
     /// The nearest sample to `p`: rings of cells outwards until one more ring cannot improve it.
@@ -274,7 +324,9 @@ fn visible_runs(visible: &[bool]) -> Vec<(Vec<usize>, bool)> {
     if visible.iter().all(|&v| v) {
         return vec![((0..n).collect(), true)];
     }
-    let Some(start) = (0..n).find(|&i| !visible[i]) else { return Vec::new() };
+    let Some(start) = (0..n).find(|&i| !visible[i]) else {
+        return Vec::new();
+    };
     let mut runs = Vec::new();
     let mut cur = Vec::new();
     for k in 1..=n {
@@ -337,7 +389,9 @@ fn longest_increasing(v: &[f64]) -> Vec<usize> {
             }
         }
     }
-    let Some(mut i) = (0..n).max_by_key(|&i| (len[i], usize::MAX - i)) else { return Vec::new() };
+    let Some(mut i) = (0..n).max_by_key(|&i| (len[i], usize::MAX - i)) else {
+        return Vec::new();
+    };
     let mut out = vec![i];
     while prev[i] != usize::MAX {
         i = prev[i];
@@ -372,18 +426,32 @@ fn fit_run(
         }
     }
     // Keep the anchors on the contour most of them found.
-    let Some(contour) = (0..samples.rings.len()).max_by_key(|&c| anchors.iter().filter(|a| samples.contour[a.1] == c).count()) else { return };
+    let Some(contour) = (0..samples.rings.len())
+        .max_by_key(|&c| anchors.iter().filter(|a| samples.contour[a.1] == c).count())
+    else {
+        return;
+    };
     anchors.retain(|a| samples.contour[a.1] == contour);
     if anchors.is_empty() {
         return;
     }
     let len = samples.rings[contour].2;
     let base = samples.arc[anchors[0].1];
-    let unwrapped: Vec<f64> = anchors.iter().map(|a| (samples.arc[a.1] - base).rem_euclid(len)).collect();
-    let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped).into_iter().map(|i| (anchors[i].0, unwrapped[i])).collect();
+    let unwrapped: Vec<f64> = anchors
+        .iter()
+        .map(|a| (samples.arc[a.1] - base).rem_euclid(len))
+        .collect();
+    let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped)
+        .into_iter()
+        .map(|i| (anchors[i].0, unwrapped[i]))
+        .collect();
     // Plausibility: the outline between the first and last kept anchors should be about as long
     // as the carried run between them.
-    let carried_len = |a: usize, b: usize| -> f64 { (a..b).map(|k| (carried[idx[k + 1]] - carried[idx[k]]).hypot()).sum() };
+    let carried_len = |a: usize, b: usize| -> f64 {
+        (a..b)
+            .map(|k| (carried[idx[k + 1]] - carried[idx[k]]).hypot())
+            .sum()
+    };
     if let (Some(f), Some(l)) = (keep.first(), keep.last()) {
         if l.0 > f.0 {
             let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
@@ -408,13 +476,16 @@ fn fit_run(
         let steps = m - ka + kb;
         let ab = ab + len;
         for j in 1..steps {
-            out[idx[(ka + j) % m]] = samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+            out[idx[(ka + j) % m]] =
+                samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
         }
         return;
     }
     // Points before the first and after the last kept anchor continue along the contour with
     // the carried spacing (monotone, so never onto one another).
-    let (Some(&(first, af)), Some(&(last, al))) = (keep.first(), keep.last()) else { return };
+    let (Some(&(first, af)), Some(&(last, al))) = (keep.first(), keep.last()) else {
+        return;
+    };
     let mut a = al;
     for k in last + 1..m {
         a += (carried[idx[k]] - carried[idx[k - 1]]).hypot();
@@ -429,7 +500,11 @@ fn fit_run(
 }
 
 /// Cuts `outline` (a glyph in the template box) into the strokes of `template`.
-pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParams) -> Result<Decomposition, DecomposeError> {
+pub fn decompose(
+    template: &Template,
+    outline: &Outline,
+    params: &DecomposeParams,
+) -> Result<Decomposition, DecomposeError> {
     if outline.is_empty() {
         return Err(DecomposeError::EmptyGlyph);
     }
@@ -446,8 +521,15 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
     if skel.points.len() < 3 {
         return Err(DecomposeError::NoSkeleton);
     }
-    let x: Vec<Point> = thin(&skel.points.iter().map(|p| p.0).collect::<Vec<_>>(), MAX_SKELETON_POINTS);
-    let all_median: Vec<Point> = template.strokes.iter().flat_map(|s| s.median.iter().copied()).collect();
+    let x: Vec<Point> = thin(
+        &skel.points.iter().map(|p| p.0).collect::<Vec<_>>(),
+        MAX_SKELETON_POINTS,
+    );
+    let all_median: Vec<Point> = template
+        .strokes
+        .iter()
+        .flat_map(|s| s.median.iter().copied())
+        .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
     let (aff, st) = cpd::affine(&x, &y, &params.affine);
     if !st.converged {
@@ -461,8 +543,16 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
     }
     lap(2, &mut timings);
     let carry = |p: Point| field.apply(aff.apply(p));
-    let medians: Vec<Vec<Point>> = template.strokes.iter().map(|s| s.median.iter().map(|p| carry(*p)).collect()).collect();
-    let carried: Vec<Polygon> = template.strokes.iter().map(|s| s.outline.iter().map(|p| carry(*p)).collect()).collect();
+    let medians: Vec<Vec<Point>> = template
+        .strokes
+        .iter()
+        .map(|s| s.median.iter().map(|p| carry(*p)).collect())
+        .collect();
+    let carried: Vec<Polygon> = template
+        .strokes
+        .iter()
+        .map(|s| s.outline.iter().map(|p| carry(*p)).collect())
+        .collect();
 
     // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
     //    the same way.
@@ -470,9 +560,15 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
     let boxes: Vec<kurbo::Rect> = carried
         .iter()
         .map(|p| {
-            let r = p.iter().fold(kurbo::Rect::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY), |r, q| {
-                kurbo::Rect::new(r.x0.min(q.x), r.y0.min(q.y), r.x1.max(q.x), r.y1.max(q.y))
-            });
+            let r = p.iter().fold(
+                kurbo::Rect::new(
+                    f64::INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::NEG_INFINITY,
+                ),
+                |r, q| kurbo::Rect::new(r.x0.min(q.x), r.y0.min(q.y), r.x1.max(q.x), r.y1.max(q.y)),
+            );
             r.inflate(SNAP_DISTANCE, SNAP_DISTANCE)
         })
         .collect();
@@ -602,5 +698,13 @@ pub fn decompose(template: &Template, outline: &Outline, params: &DecomposeParam
     let fidelity = iou(&strokes, &outline.contours);
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
-    Ok(Decomposition { strokes, iou: fidelity, warnings, skeleton: skel, medians, labels, timings })
+    Ok(Decomposition {
+        strokes,
+        iou: fidelity,
+        warnings,
+        skeleton: skel,
+        medians,
+        labels,
+        timings,
+    })
 }

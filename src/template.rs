@@ -86,11 +86,19 @@ impl Template {
     /// connection triangles) as global indices.
     pub fn mesh(&self) -> (Vec<Point>, Vec<[u32; 3]>) {
         let off = self.vertex_offsets();
-        let points: Vec<Point> = self.strokes.iter().flat_map(|s| s.outline.iter().copied()).collect();
+        let points: Vec<Point> = self
+            .strokes
+            .iter()
+            .flat_map(|s| s.outline.iter().copied())
+            .collect();
         let mut tris = Vec::new();
         for (s, st) in self.strokes.iter().enumerate() {
             let o = off[s] as u32;
-            tris.extend(st.triangles.iter().map(|t| [o + t[0] as u32, o + t[1] as u32, o + t[2] as u32]));
+            tris.extend(
+                st.triangles
+                    .iter()
+                    .map(|t| [o + t[0] as u32, o + t[1] as u32, o + t[2] as u32]),
+            );
         }
         let g = |v: VertexRef| (off[v.stroke as usize] + v.index as usize) as u32;
         tris.extend(self.connections.iter().map(|c| [g(c[0]), g(c[1]), g(c[2])]));
@@ -112,7 +120,8 @@ static EMBEDDED: &[u8] = include_bytes!("../templates/gb2312.zmt");
 impl Templates {
     /// The templates built into the binary.
     pub fn embedded() -> Result<&'static Templates> {
-        static CELL: std::sync::OnceLock<std::result::Result<Templates, String>> = std::sync::OnceLock::new();
+        static CELL: std::sync::OnceLock<std::result::Result<Templates, String>> =
+            std::sync::OnceLock::new();
         CELL.get_or_init(|| {
             Templates::decode(EMBEDDED).map_err(|e| match e {
                 Error::Templates(m) => m,
@@ -143,8 +152,12 @@ impl Templates {
 
     fn decode_at(&self, i: usize) -> Option<Template> {
         let starts = self.index.get(i)?.1;
-        let mut readers: Vec<Reader> =
-            (0..SECTIONS).map(|k| Reader { data: &self.sections[k], pos: starts[k] as usize }).collect();
+        let mut readers: Vec<Reader> = (0..SECTIONS)
+            .map(|k| Reader {
+                data: &self.sections[k],
+                pos: starts[k] as usize,
+            })
+            .collect();
         template(&mut readers)
     }
 
@@ -182,19 +195,28 @@ impl Templates {
 
     /// Parses the `.zmt` format; any inconsistency is an error, never a panic.
     pub fn decode(data: &[u8]) -> Result<Templates> {
-        let bad = |what: &str| Error::Templates(format!("{what}; rebuild with `zimorph templates build`"));
+        let bad = |what: &str| {
+            Error::Templates(format!("{what}; rebuild with `zimorph templates build`"))
+        };
         let header = 12 + 4 * SECTIONS;
         if data.len() < header || &data[..4] != MAGIC {
-            return Err(bad("the template file is missing or not a zimorph template file"));
+            return Err(bad(
+                "the template file is missing or not a zimorph template file",
+            ));
         }
         let version = u16::from_le_bytes([data[4], data[5]]);
         if version != VERSION {
-            return Err(bad(&format!("template file version {version}, expected {VERSION}")));
+            return Err(bad(&format!(
+                "template file version {version}, expected {VERSION}"
+            )));
         }
-        let word = |i: usize| u32::from_le_bytes([data[i], data[i + 1], data[i + 2], data[i + 3]]) as usize;
+        let word = |i: usize| {
+            u32::from_le_bytes([data[i], data[i + 1], data[i + 2], data[i + 3]]) as usize
+        };
         let count = word(8);
         let lens: Vec<usize> = (0..SECTIONS).map(|k| word(12 + 4 * k)).collect();
-        let body = decompress(&data[header..], lens.iter().sum()).ok_or_else(|| bad("the template data is corrupt"))?;
+        let body = decompress(&data[header..], lens.iter().sum())
+            .ok_or_else(|| bad("the template data is corrupt"))?;
         if body.len() != lens.iter().sum::<usize>() {
             return Err(bad("the template data has the wrong length"));
         }
@@ -207,11 +229,15 @@ impl Templates {
         // Walk the records once to index and check them, without keeping what they decode to.
         let mut index = Vec::with_capacity(count.min(100_000));
         {
-            let mut readers: Vec<Reader> = sections.iter().map(|s| Reader { data: s, pos: 0 }).collect();
+            let mut readers: Vec<Reader> = sections
+                .iter()
+                .map(|s| Reader { data: s, pos: 0 })
+                .collect();
             let mut last: Option<char> = None;
             for _ in 0..count {
                 let starts: [u32; SECTIONS] = std::array::from_fn(|k| readers[k].pos as u32);
-                let ch = skip_template(&mut readers).ok_or_else(|| bad("the template data is truncated or inconsistent"))?;
+                let ch = skip_template(&mut readers)
+                    .ok_or_else(|| bad("the template data is truncated or inconsistent"))?;
                 if last.is_some_and(|l| l >= ch) {
                     return Err(bad("the templates are not in character order"));
                 }
@@ -310,7 +336,10 @@ fn put_svar(out: &mut Vec<u8>, v: i64) {
 fn put_points(out: &mut Vec<u8>, pts: &[Point], order: usize) {
     put_var(out, pts.len() as u64);
     for axis in 0..2 {
-        let v: Vec<i64> = pts.iter().map(|p| ((if axis == 0 { p.x } else { p.y }) * SCALE).round() as i64).collect();
+        let v: Vec<i64> = pts
+            .iter()
+            .map(|p| ((if axis == 0 { p.x } else { p.y }) * SCALE).round() as i64)
+            .collect();
         let (mut p1, mut d1) = (0i64, 0i64);
         for (i, &x) in v.iter().enumerate() {
             let d = x - p1;
@@ -323,7 +352,12 @@ fn put_points(out: &mut Vec<u8>, pts: &[Point], order: usize) {
 }
 fn put_bits(out: &mut Vec<u8>, bits: &[bool]) {
     for chunk in bits.chunks(8) {
-        out.push(chunk.iter().enumerate().fold(0u8, |b, (i, &v)| b | ((v as u8) << i)));
+        out.push(
+            chunk
+                .iter()
+                .enumerate()
+                .fold(0u8, |b, (i, &v)| b | ((v as u8) << i)),
+        );
     }
 }
 /// A triangle rotated (keeping its orientation) to start at its smallest index.
@@ -380,7 +414,11 @@ impl Reader<'_> {
             let (mut p1, mut d1) = (0i64, 0i64);
             for i in 0..n {
                 let code = self.svar()?;
-                let d = if order == 2 && i >= 2 { code.checked_add(d1)? } else { code };
+                let d = if order == 2 && i >= 2 {
+                    code.checked_add(d1)?
+                } else {
+                    code
+                };
                 let x = p1.checked_add(d)?;
                 if x.abs() > 1 << 24 {
                     return None;
@@ -390,7 +428,13 @@ impl Reader<'_> {
                 d1 = d;
             }
         }
-        Some(axes[0].iter().zip(&axes[1]).map(|(&x, &y)| Point::new(x, y)).collect())
+        Some(
+            axes[0]
+                .iter()
+                .zip(&axes[1])
+                .map(|(&x, &y)| Point::new(x, y))
+                .collect(),
+        )
     }
     fn bits(&mut self, n: usize) -> Option<Vec<bool>> {
         let raw = self.take(n.div_ceil(8))?;
@@ -401,7 +445,9 @@ impl Reader<'_> {
 /// Moves the readers past one template, checking its counts and lengths (a full check is
 /// [`Templates::get`], which decodes), and returns its character.
 fn skip_template(r: &mut [Reader]) -> Option<char> {
-    let [head, outlines, bits, medians, tris, conns] = r else { return None };
+    let [head, outlines, bits, medians, tris, conns] = r else {
+        return None;
+    };
     let ch = char::from_u32(u32::try_from(head.var()?).ok()?)?;
     let n = head.small(255)?;
     for _ in 0..n {
@@ -419,14 +465,22 @@ fn skip_template(r: &mut [Reader]) -> Option<char> {
 }
 
 fn template(r: &mut [Reader]) -> Option<Template> {
-    let [head, outlines, bits, medians, tris, conns] = r else { return None };
+    let [head, outlines, bits, medians, tris, conns] = r else {
+        return None;
+    };
     let ch = char::from_u32(u32::try_from(head.var()?).ok()?)?;
     let n = head.small(255)?;
     let mut strokes = Vec::with_capacity(n);
     for _ in 0..n {
         let outline = outlines.points(2)?;
         let m = outline.len();
-        let key_points = bits.bits(m)?.iter().enumerate().filter(|(_, &k)| k).map(|(i, _)| i as u16).collect();
+        let key_points = bits
+            .bits(m)?
+            .iter()
+            .enumerate()
+            .filter(|(_, &k)| k)
+            .map(|(i, _)| i as u16)
+            .collect();
         let visible = bits.bits(m)?;
         let median_source = medians.points(1)?;
         if median_source.len() < 2 {
@@ -446,21 +500,38 @@ fn template(r: &mut [Reader]) -> Option<Template> {
             triangles.push([a as u16, b as u16, c as u16]);
             prev = a;
         }
-        strokes.push(StrokeTemplate { outline, key_points, visible, median, median_source, triangles });
+        strokes.push(StrokeTemplate {
+            outline,
+            key_points,
+            visible,
+            median,
+            median_source,
+            triangles,
+        });
     }
     let nc = conns.small(1024)?;
     let mut connections = Vec::with_capacity(nc);
     for _ in 0..nc {
-        let mut tri = [VertexRef { stroke: 0, index: 0 }; 3];
+        let mut tri = [VertexRef {
+            stroke: 0,
+            index: 0,
+        }; 3];
         for v in &mut tri {
             let stroke = conns.small(255)? as u16;
             let index = conns.small(u16::MAX as u64)? as u16;
-            if strokes.get(stroke as usize).is_none_or(|s| index as usize >= s.outline.len()) {
+            if strokes
+                .get(stroke as usize)
+                .is_none_or(|s| index as usize >= s.outline.len())
+            {
                 return None;
             }
             *v = VertexRef { stroke, index };
         }
         connections.push(tri);
     }
-    Some(Template { ch, strokes, connections })
+    Some(Template {
+        ch,
+        strokes,
+        connections,
+    })
 }

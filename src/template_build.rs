@@ -16,8 +16,8 @@
 
 use crate::charset;
 use crate::error::{Error, Result};
-use crate::geometry::signed_area;
 use crate::geometry::resample_open;
+use crate::geometry::signed_area;
 use crate::template::{quantize, StrokeTemplate, Template, Templates, VertexRef, MEDIAN_STEP};
 use crate::triangulate::{triangle_area, triangulate_polygon, winding};
 use kurbo::{BezPath, ParamCurve, PathSeg, Point};
@@ -59,7 +59,11 @@ pub struct BuildReport {
 /// Finds the package folder: DATA_DIR itself, or DATA_DIR/hanzi-writer-data, or
 /// DATA_DIR/node_modules/hanzi-writer-data.
 pub fn locate_data(dir: &Path) -> Result<PathBuf> {
-    for cand in [dir.to_path_buf(), dir.join("hanzi-writer-data"), dir.join("node_modules/hanzi-writer-data")] {
+    for cand in [
+        dir.to_path_buf(),
+        dir.join("hanzi-writer-data"),
+        dir.join("node_modules/hanzi-writer-data"),
+    ] {
         if cand.join("永.json").is_file() {
             return Ok(cand);
         }
@@ -110,9 +114,17 @@ pub fn build_all(dir: &Path) -> Result<(Templates, BuildReport)> {
 
 /// Builds one character's template from its SVG stroke paths and medians. Returns the template
 /// and how many strokes needed finer sampling.
-pub fn build_template(ch: char, strokes: &[String], medians: &[Vec<[f64; 2]>]) -> std::result::Result<(Template, usize), String> {
+pub fn build_template(
+    ch: char,
+    strokes: &[String],
+    medians: &[Vec<[f64; 2]>],
+) -> std::result::Result<(Template, usize), String> {
     if strokes.is_empty() || strokes.len() != medians.len() || strokes.len() > 255 {
-        return Err(format!("{} strokes and {} medians", strokes.len(), medians.len()));
+        return Err(format!(
+            "{} strokes and {} medians",
+            strokes.len(),
+            medians.len()
+        ));
     }
     let mut out = Vec::with_capacity(strokes.len());
     let mut refined = 0;
@@ -129,7 +141,8 @@ pub fn build_template(ch: char, strokes: &[String], medians: &[Vec<[f64; 2]>]) -
         for pass in 0..2 {
             let (keys, corners) = key_points(&dense, &median);
             for attempt in 0..4 {
-                let (outline, key_idx) = sample(&dense, &keys, &corners, MAX_EDGE / (1 << attempt) as f64);
+                let (outline, key_idx) =
+                    sample(&dense, &keys, &corners, MAX_EDGE / (1 << attempt) as f64);
                 if outline.len() >= 3 && is_simple(&outline) && signed_area(&outline) > 0.0 {
                     if attempt > 0 || pass > 0 {
                         refined += 1;
@@ -141,9 +154,11 @@ pub fn build_template(ch: char, strokes: &[String], medians: &[Vec<[f64; 2]>]) -
             if done.is_some() || pass == 1 {
                 break;
             }
-            dense = outer_boundary(&dense).ok_or_else(|| format!("stroke {k}: outline has no area"))?;
+            dense =
+                outer_boundary(&dense).ok_or_else(|| format!("stroke {k}: outline has no area"))?;
         }
-        let (outline, key_points) = done.ok_or_else(|| format!("stroke {k}: outline is not a simple polygon"))?;
+        let (outline, key_points) =
+            done.ok_or_else(|| format!("stroke {k}: outline is not a simple polygon"))?;
         if outline.len() > u16::MAX as usize {
             return Err(format!("stroke {k}: too many points"));
         }
@@ -163,11 +178,26 @@ pub fn build_template(ch: char, strokes: &[String], medians: &[Vec<[f64; 2]>]) -
     }
     // Visibility needs every stroke's final polygon.
     for i in 0..out.len() {
-        let visible = out[i].outline.iter().map(|&p| !out.iter().enumerate().any(|(j, o)| j != i && inside_by(&o.outline, p, VISIBILITY_MARGIN))).collect();
+        let visible = out[i]
+            .outline
+            .iter()
+            .map(|&p| {
+                !out.iter()
+                    .enumerate()
+                    .any(|(j, o)| j != i && inside_by(&o.outline, p, VISIBILITY_MARGIN))
+            })
+            .collect();
         out[i].visible = visible;
     }
     let connections = connection_triangles(&out);
-    Ok((Template { ch, strokes: out, connections }, refined))
+    Ok((
+        Template {
+            ch,
+            strokes: out,
+            connections,
+        },
+        refined,
+    ))
 }
 
 /// The outline densely resampled (≈1 unit apart, every segment joint kept), counter-clockwise.
@@ -238,7 +268,10 @@ fn remove_spikes(ring: &mut Vec<Point>) {
 /// The largest outer ring of the non-zero union of a ring, counter-clockwise, ≈1 unit apart.
 fn outer_boundary(ring: &[Point]) -> Option<Vec<Point>> {
     let union = crate::geometry::union(&[ring.to_vec()]);
-    let outer = union.into_iter().filter(|r| signed_area(r) > 0.0).max_by(|a, b| signed_area(a).total_cmp(&signed_area(b)))?;
+    let outer = union
+        .into_iter()
+        .filter(|r| signed_area(r) > 0.0)
+        .max_by(|a, b| signed_area(a).total_cmp(&signed_area(b)))?;
     // Re-densify: union corners can be far apart on straight runs.
     let mut dense = Vec::new();
     let n = outer.len();
@@ -271,7 +304,11 @@ fn key_points(dense: &[Point], median: &[Point]) -> (Vec<usize>, Vec<usize>) {
     let arc = |i: usize, j: usize| -> f64 {
         // Forward arc length from i to j.
         let d = s[j] - s[i];
-        if d >= 0.0 { d } else { d + total }
+        if d >= 0.0 {
+            d
+        } else {
+            d + total
+        }
     };
     // Turning angle at each dense point over a 3-unit window on each side.
     let w = 3.0;
@@ -304,16 +341,25 @@ fn key_points(dense: &[Point], median: &[Point]) -> (Vec<usize>, Vec<usize>) {
         let is_max = (1..n).take_while(|&k| arc(i, (i + k) % n) <= 6.0).all(|k| {
             let j = (i + k) % n;
             turn[j] < turn[i]
-        }) && (1..n).take_while(|&k| arc((i + n - k) % n, i) <= 6.0).all(|k| turn[(i + n - k) % n] <= turn[i]);
+        }) && (1..n)
+            .take_while(|&k| arc((i + n - k) % n, i) <= 6.0)
+            .all(|k| turn[(i + n - k) % n] <= turn[i]);
         if is_max {
             keys.push(i);
         }
     }
     let corners = keys.clone();
-    let near = |keys: &[usize], i: usize, d: f64| keys.iter().any(|&k| arc(k, i).min(arc(i, k)) < d);
+    let near =
+        |keys: &[usize], i: usize, d: f64| keys.iter().any(|&k| arc(k, i).min(arc(i, k)) < d);
     // Stroke tips: the outline points nearest to the median's ends.
     for end in [median[0], median[median.len() - 1]] {
-        let i = (0..n).min_by(|&a, &b| (dense[a] - end).hypot2().total_cmp(&(dense[b] - end).hypot2())).unwrap_or(0);
+        let i = (0..n)
+            .min_by(|&a, &b| {
+                (dense[a] - end)
+                    .hypot2()
+                    .total_cmp(&(dense[b] - end).hypot2())
+            })
+            .unwrap_or(0);
         if !near(&keys, i, 8.0) {
             keys.push(i);
         }
@@ -328,7 +374,11 @@ fn key_points(dense: &[Point], median: &[Point]) -> (Vec<usize>, Vec<usize>) {
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .unwrap_or((0, total));
         let start = keys[g];
-        let half = if m == 1 { total / 3.0 } else { arc(start, keys[(g + 1) % m]) / 2.0 };
+        let half = if m == 1 {
+            total / 3.0
+        } else {
+            arc(start, keys[(g + 1) % m]) / 2.0
+        };
         let mut j = start;
         while arc(start, j) < half {
             j = (j + 1) % n;
@@ -341,7 +391,12 @@ fn key_points(dense: &[Point], median: &[Point]) -> (Vec<usize>, Vec<usize>) {
 }
 
 /// Samples the polygon: key points plus even samples between them, rounded to the storage grid.
-fn sample(dense: &[Point], keys: &[usize], corners: &[usize], max_edge: f64) -> (Vec<Point>, Vec<u16>) {
+fn sample(
+    dense: &[Point],
+    keys: &[usize],
+    corners: &[usize],
+    max_edge: f64,
+) -> (Vec<Point>, Vec<u16>) {
     let n = dense.len();
     let s = cumulative(dense);
     let total = s[n];
@@ -514,7 +569,10 @@ fn worst_point(dense: &[Point], s: &[f64], ka: usize, kb: usize, max_edge: f64) 
     let mut i = (ka + 1) % n;
     for j in 0..m {
         let end = a + step * (j + 1) as f64;
-        let chord = kurbo::Line::new(point_at(dense, s, a + step * j as f64), point_at(dense, s, end));
+        let chord = kurbo::Line::new(
+            point_at(dense, s, a + step * j as f64),
+            point_at(dense, s, end),
+        );
         while i != kb {
             let mut t = s[i];
             if t < a {
@@ -562,11 +620,17 @@ fn refine_keys(dense: &[Point], s: &[f64], keys: &[usize], max_edge: f64) -> Vec
 fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
     let o = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
     let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0)) && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0)) {
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
         return true;
     }
     let on = |p: Point, q: Point, r: Point| {
-        o(p, q, r) == 0.0 && r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+        o(p, q, r) == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
     };
     on(c, d, a) || on(c, d, b) || on(a, b, c) || on(a, b, d)
 }
@@ -588,7 +652,11 @@ pub fn is_simple(poly: &[Point]) -> bool {
                 continue;
             }
             let (c, d) = (poly[j], poly[(j + 1) % n]);
-            if a.x.max(b.x) < c.x.min(d.x) || c.x.max(d.x) < a.x.min(b.x) || a.y.max(b.y) < c.y.min(d.y) || c.y.max(d.y) < a.y.min(b.y) {
+            if a.x.max(b.x) < c.x.min(d.x)
+                || c.x.max(d.x) < a.x.min(b.x)
+                || a.y.max(b.y) < c.y.min(d.y)
+                || c.y.max(d.y) < a.y.min(b.y)
+            {
                 continue;
             }
             if segments_cross(a, b, c, d) {
@@ -602,7 +670,11 @@ pub fn is_simple(poly: &[Point]) -> bool {
 fn dist_to_ring(ring: &[Point], p: Point) -> f64 {
     let n = ring.len();
     (0..n)
-        .map(|i| kurbo::Line::new(ring[i], ring[(i + 1) % n]).nearest(p, 1e-9).distance_sq)
+        .map(|i| {
+            kurbo::Line::new(ring[i], ring[(i + 1) % n])
+                .nearest(p, 1e-9)
+                .distance_sq
+        })
         .fold(f64::INFINITY, f64::min)
         .sqrt()
 }
@@ -611,7 +683,12 @@ use kurbo::ParamCurveNearest;
 
 /// Whether `p` lies inside `ring` by more than `margin`.
 fn inside_by(ring: &[Point], p: Point, margin: f64) -> bool {
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut y0, mut x1, mut y1) = (
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    );
     for q in ring {
         x0 = x0.min(q.x);
         y0 = y0.min(q.y);
@@ -685,24 +762,38 @@ fn connect(strokes: &[StrokeTemplate], a: usize, b: usize) -> [VertexRef; 3] {
         }
     }
     close.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-    let v = |stroke: usize, index: usize| VertexRef { stroke: stroke as u16, index: index as u16 };
+    let v = |stroke: usize, index: usize| VertexRef {
+        stroke: stroke as u16,
+        index: index as u16,
+    };
     let pos = |r: VertexRef| strokes[r.stroke as usize].outline[r.index as usize];
     let mut best: Option<(f64, [VertexRef; 3])> = None;
     for &(_, i, j) in close.iter().take(16) {
         let (na, nb) = (pa.len(), pb.len());
-        let thirds = [v(a, (i + 1) % na), v(a, (i + na - 1) % na), v(b, (j + 1) % nb), v(b, (j + nb - 1) % nb)];
+        let thirds = [
+            v(a, (i + 1) % na),
+            v(a, (i + na - 1) % na),
+            v(b, (j + 1) % nb),
+            v(b, (j + nb - 1) % nb),
+        ];
         for t in thirds {
             let tri = [v(a, i), v(b, j), t];
             let (p, q, r) = (pos(tri[0]), pos(tri[1]), pos(tri[2]));
             let area = triangle_area(p, q, r).abs();
             // Prefer well-shaped triangles of some size; never a degenerate one if avoidable.
-            let score = if area >= 4.0 { min_angle_deg(p, q, r) } else { area / 4.0 - 1.0 };
+            let score = if area >= 4.0 {
+                min_angle_deg(p, q, r)
+            } else {
+                area / 4.0 - 1.0
+            };
             if best.as_ref().is_none_or(|(s, _)| score > *s) {
                 best = Some((score, tri));
             }
         }
     }
-    let mut tri = best.map(|b| b.1).unwrap_or([v(a, 0), v(b, 0), v(a, 1 % pa.len())]);
+    let mut tri = best
+        .map(|b| b.1)
+        .unwrap_or([v(a, 0), v(b, 0), v(a, 1 % pa.len())]);
     if triangle_area(pos(tri[0]), pos(tri[1]), pos(tri[2])) < 0.0 {
         tri.swap(1, 2);
     }

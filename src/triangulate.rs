@@ -64,7 +64,10 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
             if !(p.x.is_finite() && p.y.is_finite()) || p.x.abs() > 1e7 || p.y.abs() > 1e7 {
                 return Err(TriangulateError::BadPoint);
             }
-            vertices.push(Vertex { pos: Point2::new(p.x, p.y), index: (base + i) as u32 });
+            vertices.push(Vertex {
+                pos: Point2::new(p.x, p.y),
+                index: (base + i) as u32,
+            });
             edges.push([base + i, base + (i + 1) % n]);
         }
         base += n;
@@ -95,7 +98,9 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
         let edges: Vec<_> = if let Some(inner) = face.as_inner() {
             inner.adjacent_edges().to_vec()
         } else {
-            cdt.convex_hull().map(|e| if e.face().fix() == f { e } else { e.rev() }).collect()
+            cdt.convex_hull()
+                .map(|e| if e.face().fix() == f { e } else { e.rev() })
+                .collect()
         };
         for e in edges {
             let other = e.rev().face().fix();
@@ -134,30 +139,62 @@ mod tests {
 
     #[test]
     fn l_shape_is_covered_exactly() {
-        let poly: Vec<Point> = [(0.0, 0.0), (4.0, 0.0), (4.0, 1.0), (1.0, 1.0), (1.0, 3.0), (0.0, 3.0)]
-            .iter()
-            .map(|&(x, y)| Point::new(x, y))
-            .collect();
+        let poly: Vec<Point> = [
+            (0.0, 0.0),
+            (4.0, 0.0),
+            (4.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 3.0),
+            (0.0, 3.0),
+        ]
+        .iter()
+        .map(|&(x, y)| Point::new(x, y))
+        .collect();
         let tris = triangulate_polygon(&poly).unwrap();
         assert_eq!(tris.len(), poly.len() - 2);
-        let area: f64 = tris.iter().map(|t| triangle_area(poly[t[0] as usize], poly[t[1] as usize], poly[t[2] as usize])).sum();
+        let area: f64 = tris
+            .iter()
+            .map(|t| {
+                triangle_area(
+                    poly[t[0] as usize],
+                    poly[t[1] as usize],
+                    poly[t[2] as usize],
+                )
+            })
+            .sum();
         assert!((area - signed_area(&poly)).abs() < 1e-12);
-        assert!(tris.iter().all(|t| triangle_area(poly[t[0] as usize], poly[t[1] as usize], poly[t[2] as usize]) > 0.0));
+        assert!(tris.iter().all(|t| triangle_area(
+            poly[t[0] as usize],
+            poly[t[1] as usize],
+            poly[t[2] as usize]
+        ) > 0.0));
     }
 
     #[test]
     fn holes_are_left_out() {
-        let outer: Vec<Point> = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
-        let hole: Vec<Point> = [(1.0, 1.0), (1.0, 3.0), (3.0, 3.0), (3.0, 1.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        let outer: Vec<Point> = [(0.0, 0.0), (4.0, 0.0), (4.0, 4.0), (0.0, 4.0)]
+            .iter()
+            .map(|&(x, y)| Point::new(x, y))
+            .collect();
+        let hole: Vec<Point> = [(1.0, 1.0), (1.0, 3.0), (3.0, 3.0), (3.0, 1.0)]
+            .iter()
+            .map(|&(x, y)| Point::new(x, y))
+            .collect();
         let tris = triangulate_rings(&[&outer, &hole]).unwrap();
         let pts: Vec<Point> = outer.iter().chain(&hole).copied().collect();
-        let area: f64 = tris.iter().map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize])).sum();
+        let area: f64 = tris
+            .iter()
+            .map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]))
+            .sum();
         assert!((area - 12.0).abs() < 1e-12);
     }
 
     #[test]
     fn crossing_edges_are_an_error() {
-        let bow: Vec<Point> = [(0.0, 0.0), (2.0, 2.0), (2.0, 0.0), (0.0, 2.0)].iter().map(|&(x, y)| Point::new(x, y)).collect();
+        let bow: Vec<Point> = [(0.0, 0.0), (2.0, 2.0), (2.0, 0.0), (0.0, 2.0)]
+            .iter()
+            .map(|&(x, y)| Point::new(x, y))
+            .collect();
         assert_eq!(triangulate_polygon(&bow), Err(TriangulateError::Crossing));
     }
 }

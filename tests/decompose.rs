@@ -16,7 +16,16 @@ fn run(name: &str) -> (Vec<zimorph::decompose::GlyphResult>, Placement) {
     let placement = Placement::estimate(&font);
     let chars = font_hanzi(&font);
     assert!(chars.len() > 300, "{name}: {} hanzi", chars.len());
-    (decompose_chars(&font, &placement, Templates::embedded().unwrap(), &chars, &Default::default()), placement)
+    (
+        decompose_chars(
+            &font,
+            &placement,
+            Templates::embedded().unwrap(),
+            &chars,
+            &Default::default(),
+        ),
+        placement,
+    )
 }
 
 #[test]
@@ -25,12 +34,20 @@ fn every_font_decomposes_into_compatible_strokes() {
         let (results, _) = run(name);
         let mut ok = 0;
         for r in &results {
-            let t = r.template.as_ref().expect("every GB2312 hanzi has a template");
+            let t = r
+                .template
+                .as_ref()
+                .expect("every GB2312 hanzi has a template");
             match &r.result {
                 Ok(d) => {
                     assert_eq!(d.strokes.len(), t.strokes.len(), "{name} {}", r.ch);
                     for (s, poly) in d.strokes.iter().enumerate() {
-                        assert_eq!(poly.len(), t.strokes[s].outline.len(), "{name} {} stroke {s}", r.ch);
+                        assert_eq!(
+                            poly.len(),
+                            t.strokes[s].outline.len(),
+                            "{name} {} stroke {s}",
+                            r.ch
+                        );
                         assert!(poly.iter().all(|p| p.x.is_finite() && p.y.is_finite()));
                     }
                     assert!((0.0..=1.0).contains(&d.iou));
@@ -46,32 +63,60 @@ fn every_font_decomposes_into_compatible_strokes() {
 #[test]
 fn the_template_font_is_cut_into_the_template_strokes() {
     let (results, placement) = run(KAI);
-    let ious: Vec<f64> = results.iter().filter_map(|r| r.result.as_ref().ok()).map(|d| d.iou).collect();
+    let ious: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok())
+        .map(|d| d.iou)
+        .collect();
     let mean = ious.iter().sum::<f64>() / ious.len() as f64;
     assert!(mean >= 0.97, "reconstruction IoU mean {mean:.4}");
-    assert!(percentile(&ious, 5.0) >= 0.90, "reconstruction IoU p5 {:.4}", percentile(&ious, 5.0));
+    assert!(
+        percentile(&ious, 5.0) >= 0.90,
+        "reconstruction IoU p5 {:.4}",
+        percentile(&ious, 5.0)
+    );
     // Each recovered stroke lies on its template stroke. The font's units are the template's, so
     // the truth in the placed frame is the template stroke under the same placement. Measured
     // mean 0.936 on the full font; the 0.95 is not reached yet.
     let mut stroke_ious = Vec::new();
     for r in &results {
-        let (Some(t), Ok(d)) = (&r.template, &r.result) else { continue };
+        let (Some(t), Ok(d)) = (&r.template, &r.result) else {
+            continue;
+        };
         for (s, poly) in d.strokes.iter().enumerate() {
-            let truth: Vec<kurbo::Point> = t.strokes[s].outline.iter().map(|p| placement.to_box * *p).collect();
+            let truth: Vec<kurbo::Point> = t.strokes[s]
+                .outline
+                .iter()
+                .map(|p| placement.to_box * *p)
+                .collect();
             stroke_ious.push(zimorph::geometry::iou(&[poly.clone()], &[truth]));
         }
     }
     let share = stroke_ious.iter().filter(|&&v| v >= 0.8).count() as f64 / stroke_ious.len() as f64;
     let mean = stroke_ious.iter().sum::<f64>() / stroke_ious.len() as f64;
-    assert!(mean >= 0.92 && share >= 0.97, "stroke IoU mean {mean:.4}, share >= 0.8: {share:.4}");
+    assert!(
+        mean >= 0.92 && share >= 0.97,
+        "stroke IoU mean {mean:.4}, share >= 0.8: {share:.4}"
+    );
 }
 
 #[test]
 fn decompose_draws_a_sheet() {
     let dir = scratch("decompose-svg");
     let out = dir.join("strokes.svg");
-    let run = zimorph(&["decompose", font_path(HEI).to_str().unwrap(), "--chars", "永国", "-o", out.to_str().unwrap()]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = zimorph(&[
+        "decompose",
+        font_path(HEI).to_str().unwrap(),
+        "--chars",
+        "永国",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let svg = std::fs::read_to_string(&out).unwrap();
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     assert!(svg.matches("<polygon").count() > 20);

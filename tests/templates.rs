@@ -34,11 +34,21 @@ fn all_6763_templates_are_valid_meshes() {
             }
             let mut tri_area = 0.0;
             for tri in &s.triangles {
-                let a = triangle_area(s.outline[tri[0] as usize], s.outline[tri[1] as usize], s.outline[tri[2] as usize]);
-                assert!(a > 1e-3, "{ch} stroke {k}: degenerate or inverted triangle ({a})");
+                let a = triangle_area(
+                    s.outline[tri[0] as usize],
+                    s.outline[tri[1] as usize],
+                    s.outline[tri[2] as usize],
+                );
+                assert!(
+                    a > 1e-3,
+                    "{ch} stroke {k}: degenerate or inverted triangle ({a})"
+                );
                 tri_area += a;
             }
-            assert!(((tri_area - area) / area).abs() < 1e-6, "{ch} stroke {k}: triangles cover {tri_area}, polygon {area}");
+            assert!(
+                ((tri_area - area) / area).abs() < 1e-6,
+                "{ch} stroke {k}: triangles cover {tri_area}, polygon {area}"
+            );
         }
         // One connected component over all vertices.
         let (points, tris) = tpl.mesh();
@@ -53,16 +63,31 @@ fn all_6763_templates_are_valid_meshes() {
         }
         for t in &tris {
             for k in 1..3 {
-                let (a, b) = (find(&mut parent, t[0] as usize), find(&mut parent, t[k] as usize));
+                let (a, b) = (
+                    find(&mut parent, t[0] as usize),
+                    find(&mut parent, t[k] as usize),
+                );
                 parent[a] = b;
             }
         }
         let root = find(&mut parent, 0);
-        assert!((0..points.len()).all(|i| find(&mut parent, i) == root), "{ch}: mesh is not connected");
+        assert!(
+            (0..points.len()).all(|i| find(&mut parent, i) == root),
+            "{ch}: mesh is not connected"
+        );
         for c in &tpl.connections {
-            assert!(c.iter().any(|v| v.stroke != c[0].stroke), "{ch}: connection triangle within one stroke");
-            let p: Vec<Point> = c.iter().map(|v| tpl.strokes[v.stroke as usize].outline[v.index as usize]).collect();
-            assert!(triangle_area(p[0], p[1], p[2]) > 0.0, "{ch}: connection triangle degenerate or clockwise");
+            assert!(
+                c.iter().any(|v| v.stroke != c[0].stroke),
+                "{ch}: connection triangle within one stroke"
+            );
+            let p: Vec<Point> = c
+                .iter()
+                .map(|v| tpl.strokes[v.stroke as usize].outline[v.index as usize])
+                .collect();
+            assert!(
+                triangle_area(p[0], p[1], p[2]) > 0.0,
+                "{ch}: connection triangle degenerate or clockwise"
+            );
         }
     }
 }
@@ -74,9 +99,18 @@ fn template_union_equals_the_kaiti_glyph() {
     let font = Font::parse(&file).unwrap();
     let mut worst = (1.0, ' ');
     let mut n = 0;
-    for ch in test_chars().chars().filter(|&c| zimorph::charset::is_gb2312_hanzi(c)) {
+    for ch in test_chars()
+        .chars()
+        .filter(|&c| zimorph::charset::is_gb2312_hanzi(c))
+    {
         let glyph = font.glyph_for_char(ch).unwrap().unwrap();
-        let strokes: Vec<Polygon> = t.get(ch).unwrap().strokes.iter().map(|s| s.outline.clone()).collect();
+        let strokes: Vec<Polygon> = t
+            .get(ch)
+            .unwrap()
+            .strokes
+            .iter()
+            .map(|s| s.outline.clone())
+            .collect();
         let v = iou(&strokes, &zimorph::geometry::flatten(&glyph.path, 0.05));
         if v < worst.0 {
             worst = (v, ch);
@@ -84,7 +118,12 @@ fn template_union_equals_the_kaiti_glyph() {
         n += 1;
     }
     assert!(n > 300);
-    assert!(worst.0 >= 0.995, "{}: union of template strokes has IoU {:.4} with the glyph", worst.1, worst.0);
+    assert!(
+        worst.0 >= 0.995,
+        "{}: union of template strokes has IoU {:.4} with the glyph",
+        worst.1,
+        worst.0
+    );
 }
 
 #[test]
@@ -98,9 +137,15 @@ fn encoding_round_trips_and_corruption_is_an_error() {
     assert_eq!(back, small);
     let mut sorted = some;
     sorted.sort_by_key(|t| t.ch);
-    assert!(back.iter().collect::<Vec<_>>() == sorted, "templates come back in character order, unchanged");
+    assert!(
+        back.iter().collect::<Vec<_>>() == sorted,
+        "templates come back in character order, unchanged"
+    );
     for cut in [0, 4, 11, 20, bytes.len() / 2, bytes.len() - 1] {
-        assert!(Templates::decode(&bytes[..cut]).is_err(), "truncated at {cut} decoded");
+        assert!(
+            Templates::decode(&bytes[..cut]).is_err(),
+            "truncated at {cut} decoded"
+        );
     }
     let mut flipped = bytes.clone();
     let k = flipped.len() - 10;
@@ -115,7 +160,12 @@ fn placement_reference_box_is_the_templates_median_ink_box() {
         .iter()
         .map(|tpl| {
             let pts = tpl.strokes.iter().flat_map(|s| s.outline.iter());
-            let mut r = kurbo::Rect::new(f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+            let mut r = kurbo::Rect::new(
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            );
             for p in pts {
                 r = kurbo::Rect::new(r.x0.min(p.x), r.y0.min(p.y), r.x1.max(p.x), r.y1.max(p.y));
             }
@@ -125,7 +175,10 @@ fn placement_reference_box_is_the_templates_median_ink_box() {
     let m = zimorph::placement::median_box(&mut boxes);
     let r = zimorph::placement::TEMPLATE_INK_BOX;
     for (a, b) in [(m.x0, r.x0), (m.y0, r.y0), (m.x1, r.x1), (m.y1, r.y1)] {
-        assert!((a - b).abs() <= 2.0, "median ink box {m:?} vs TEMPLATE_INK_BOX {r:?}");
+        assert!(
+            (a - b).abs() <= 2.0,
+            "median ink box {m:?} vs TEMPLATE_INK_BOX {r:?}"
+        );
     }
 }
 
@@ -137,5 +190,8 @@ fn templates_rebuild_byte_identically_from_the_data() {
     let (built, report) = zimorph::template_build::build_all(std::path::Path::new(&dir)).unwrap();
     assert_eq!(report.characters, 6763);
     let committed = std::fs::read(root().join("templates/gb2312.zmt")).unwrap();
-    assert!(built.encode() == committed, "templates/gb2312.zmt differs from a fresh build; run `zimorph templates build {dir}`");
+    assert!(
+        built.encode() == committed,
+        "templates/gb2312.zmt differs from a fresh build; run `zimorph templates build {dir}`"
+    );
 }

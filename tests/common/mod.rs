@@ -21,7 +21,10 @@ pub fn font_path(name: &str) -> PathBuf {
 
 /// The characters the test fonts were subset to.
 pub fn test_chars() -> String {
-    std::fs::read_to_string(root().join("fonts-test/chars.txt")).unwrap().trim().to_string()
+    std::fs::read_to_string(root().join("fonts-test/chars.txt"))
+        .unwrap()
+        .trim()
+        .to_string()
 }
 
 /// A fresh scratch folder under target/, unique per test.
@@ -33,7 +36,10 @@ pub fn scratch(name: &str) -> PathBuf {
 }
 
 pub fn zimorph(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_zimorph")).args(args).output().expect("run zimorph")
+    Command::new(env!("CARGO_BIN_EXE_zimorph"))
+        .args(args)
+        .output()
+        .expect("run zimorph")
 }
 
 pub fn python() -> PathBuf {
@@ -55,10 +61,15 @@ pub fn fontcheck(path: &Path) -> serde_json::Value {
         .arg(root().join("tests/fontcheck.py"))
         .arg(path)
         .output()
-        .expect("run python: use `bash scripts/test.sh`, which sets up .venv with fontTools and OTS");
+        .expect(
+            "run python: use `bash scripts/test.sh`, which sets up .venv with fontTools and OTS",
+        );
     let stdout = String::from_utf8_lossy(&out.stdout);
     let line = stdout.lines().last().unwrap_or_else(|| {
-        panic!("fontcheck printed nothing; stderr: {}", String::from_utf8_lossy(&out.stderr))
+        panic!(
+            "fontcheck printed nothing; stderr: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
     });
     serde_json::from_str(line).unwrap_or_else(|e| panic!("fontcheck output {line:?}: {e}"))
 }
@@ -66,7 +77,19 @@ pub fn fontcheck(path: &Path) -> serde_json::Value {
 /// Asserts that fontTools and OTS both accept the font.
 pub fn assert_font_valid(path: &Path) -> serde_json::Value {
     let v = fontcheck(path);
-    assert_eq!(v["fonttools"], "ok", "fontTools rejects {}: {}", path.display(), v["fonttools"]);
-    assert_eq!(v["ots"], "ok", "OTS rejects {}: {}", path.display(), v["ots"]);
+    assert_eq!(
+        v["fonttools"],
+        "ok",
+        "fontTools rejects {}: {}",
+        path.display(),
+        v["fonttools"]
+    );
+    assert_eq!(
+        v["ots"],
+        "ok",
+        "OTS rejects {}: {}",
+        path.display(),
+        v["ots"]
+    );
     v
 }
