@@ -290,6 +290,7 @@ pub fn cpd(
         tolerance: 0.0,
         rank: 40,
         sigma2: None,
+        ridge: 0.0,
     };
     let time = |f: &dyn Fn()| -> f64 {
         let mut v: Vec<f64> = (0..repeats)

@@ -31,6 +31,9 @@ pub struct CpdParams {
     pub tolerance: f64,
     /// Eigenvectors kept for the low-rank kernel (non-rigid); at most M.
     pub rank: usize,
+    /// Affine only: weight of a ridge that pulls B towards the identity, relative to the spread
+    /// of Y (0 is the paper's plain least squares).
+    pub ridge: f64,
     /// Initial σ² in normalised units; `None` is the paper's choice, the mean squared distance
     /// of all pairs. When the sets are already roughly aligned (as placement makes them), that
     /// choice makes the first responsibilities almost uniform and an affine fit can collapse;
@@ -48,6 +51,7 @@ impl Default for CpdParams {
             tolerance: 1e-5,
             rank: 40,
             sigma2: None,
+            ridge: 0.0,
         }
     }
 }
@@ -270,8 +274,13 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
             let yh = *v - mu_y;
             yy += Matrix2::new(yh.x * yh.x, yh.x * yh.y, yh.y * yh.x, yh.y * yh.y) * post.p1[i];
         }
-        let Some(inv) = yy.try_inverse() else { break };
-        b = a * inv;
+        // A ridge towards the identity: where Y has (almost) no spread in some direction, as
+        // for one straight stroke, B is not determined across it and would squash it flat.
+        let ridge = params.ridge * yy.trace() * 0.5;
+        let Some(inv) = (yy + Matrix2::identity() * ridge).try_inverse() else {
+            break;
+        };
+        b = (a + Matrix2::identity() * ridge) * inv;
         t = mu_x - mat_vec(&b, mu_y);
         let xx: f64 = xs
             .iter()
@@ -496,6 +505,50 @@ mod tests {
         }
         let mid = Point::new(100.0, 100.0);
         assert!((def.apply(mid) - warp(mid)).hypot() < 3.0);
+    }
+
+    #[test]
+    fn a_straight_set_is_not_squashed_across() {
+        // One straight stroke: the affine is not determined across it (plain least squares
+        // squashes or blows it up); the ridge keeps scale 1
+        // there, and the points land on the target line (where along it is nearly ambiguous for
+        // evenly spaced points, so only the line is checked).
+        let y: Vec<Point> = (0..30)
+            .map(|k| Point::new(k as f64 * 10.0, 100.0 + 0.01 * k as f64))
+            .collect();
+        let x: Vec<Point> = y
+            .iter()
+            .map(|p| Point::new(p.x * 1.1 + 20.0, p.y - 15.0))
+            .collect();
+        let params = CpdParams {
+            ridge: 0.01,
+            sigma2: Some(0.09),
+            ..CpdParams::default()
+        };
+        let (a, _) = affine(&x, &y, &params);
+        let across = a.b * nalgebra::Vector2::new(0.0, 1.0);
+        assert!(
+            (across.norm() - 1.0).abs() < 0.05,
+            "scale across the stroke {}",
+            across.norm()
+        );
+        for p in &y {
+            let q = a.apply(*p);
+            assert!(
+                (q.y - (p.y - 15.0)).abs() < 1.0,
+                "{q:?} is off the target line"
+            );
+        }
+        let plain = CpdParams {
+            ridge: 0.0,
+            ..params
+        };
+        let (b, _) = affine(&x, &y, &plain);
+        let free = (b.b * nalgebra::Vector2::new(0.0, 1.0)).norm();
+        assert!(
+            (free - 1.0).abs() > 0.5,
+            "without the ridge the scale across is undetermined (got {free})"
+        );
     }
 
     #[test]

@@ -100,6 +100,7 @@ impl Default for DecomposeParams {
                 max_iterations: 50,
                 tolerance: 1e-5,
                 sigma2: Some(0.09),
+                ridge: 0.01,
                 ..CpdParams::default()
             },
             nonrigid: CpdParams {
@@ -110,6 +111,7 @@ impl Default for DecomposeParams {
                 tolerance: 1e-5,
                 rank: 40,
                 sigma2: Some(0.03),
+                ridge: 0.0,
             },
         }
     }
