@@ -18,7 +18,7 @@ use kurbo::{Point, Vec2};
 use nalgebra::{DMatrix, Matrix2};
 use nalgebra_sparse::factorization::CscCholesky;
 use nalgebra_sparse::{CooMatrix, CscMatrix};
-use std::collections::HashMap;
+use rustc_hash::FxHashMap as HashMap;
 
 /// Why an interpolation cannot be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,7 +116,7 @@ impl Interpolator {
             stretch.push(s);
         }
         // Consistent angles: walk the triangles across shared edges.
-        let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
         for (i, t) in tris.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
@@ -171,7 +171,7 @@ impl Interpolator {
                 parent[r] = r0;
             }
         }
-        let mut comp_of: HashMap<usize, usize> = HashMap::new();
+        let mut comp_of: HashMap<usize, usize> = HashMap::default();
         let mut components: Vec<Vec<usize>> = Vec::new();
         for v in 0..n {
             if !used[v] {

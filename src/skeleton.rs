@@ -10,7 +10,7 @@
 use crate::outline::Outline;
 use crate::triangulate::triangulate_rings;
 use kurbo::{Point, Vec2};
-use std::collections::HashMap;
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
 
 /// Outline sample spacing for the triangulation, template units.
 pub const OUTLINE_STEP: f64 = 6.0;
@@ -71,7 +71,7 @@ fn key(a: u32, b: u32) -> (u32, u32) {
 
 /// Chordal axis of a triangulated region.
 pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
-    let mut edge_tris: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    let mut edge_tris: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
             edge_tris
@@ -88,9 +88,9 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         Edge((u32, u32)),
         Centre(usize),
     }
-    let mut pos: HashMap<Node, Point> = HashMap::new();
-    let mut adj: HashMap<Node, Vec<Node>> = HashMap::new();
-    let mut width: HashMap<Node, f64> = HashMap::new();
+    let mut pos: HashMap<Node, Point> = HashMap::default();
+    let mut adj: HashMap<Node, Vec<Node>> = HashMap::default();
+    let mut width: HashMap<Node, f64> = HashMap::default();
     let link = |a: Node, b: Node, adj: &mut HashMap<Node, Vec<Node>>| {
         adj.entry(a).or_default().push(b);
         adj.entry(b).or_default().push(a);
@@ -134,7 +134,7 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     }
     // Prune spurs: a branch from a degree-1 node to the first node of degree ≥ 3, shorter than
     // the width there.
-    let mut removed: std::collections::HashSet<Node> = std::collections::HashSet::new();
+    let mut removed: HashSet<Node> = HashSet::default();
     let mut ends: Vec<Node> = adj
         .iter()
         .filter(|(_, v)| v.len() == 1)
@@ -237,7 +237,7 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     // Walk the remaining graph into branches (polylines between nodes of degree ≠ 2).
     let live = |n: &Node| !removed.contains(n);
     let degree = |n: &Node| adj[n].iter().filter(|m| live(m)).count();
-    let mut visited: std::collections::HashSet<(Node, Node)> = std::collections::HashSet::new();
+    let mut visited: HashSet<(Node, Node)> = HashSet::default();
     let mut nodes: Vec<Node> = adj.keys().copied().filter(|n| live(n)).collect();
     nodes.sort_by(|a, b| {
         let (pa, pb) = (pos[a], pos[b]);
