@@ -121,3 +121,21 @@ fn decompose_draws_a_sheet() {
     assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
     assert!(svg.matches("<polygon").count() > 20);
 }
+
+#[test]
+fn decomposition_is_the_same_on_any_number_of_threads() {
+    let file = FontFile::open(font_path(SONG).to_str().unwrap()).unwrap();
+    let font = Font::parse(&file).unwrap();
+    let placement = Placement::estimate(&font);
+    let chars: Vec<char> = font_hanzi(&font).into_iter().step_by(7).collect();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| decompose_chars(&font, &placement, Templates::embedded().unwrap(), &chars, &Default::default()))
+            .into_iter()
+            .map(|r| r.result.map(|d| (d.strokes, d.iou, d.warnings)))
+            .collect::<Vec<_>>()
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(one == two, "results differ between 1 and 2 threads");
+    assert!(one == run(2), "results differ between runs");
+}
