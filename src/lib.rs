@@ -1,8 +1,12 @@
 //! zimorph makes new Chinese fonts by morphing between two existing ones.
 //!
 //! The pipeline, one module per stage, data flowing one way:
-//! font ([`input`]) → placement in the template box ([`placement`]) → … → font ([`output`]).
-//! Shared geometry lives in [`geometry`]; the character sets in [`charset`].
+//! font ([`input`]) → placement in the template box ([`placement`]) → outline ([`outline`]) →
+//! skeleton ([`skeleton`]) → registration ([`cpd`]) → strokes ([`strokes`], over a whole font
+//! [`decompose`]) → interpolation ([`arap`]) → font ([`output`]).
+//! The stroke templates are [`template`] (built by [`template_build`]); shared geometry lives in
+//! [`geometry`] and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
+//! [`convert`] and [`compare`]; [`draw`] makes SVG sheets and [`bench`] the benchmark figures.
 #![warn(missing_docs)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 

@@ -498,7 +498,6 @@ fn fit_run(
         a -= (carried[idx[k + 1]] - carried[idx[k]]).hypot();
         out[idx[k]] = samples.at(contour, base + a);
     }
-    let _ = (snap, normals);
 }
 
 /// Cuts `outline` (a glyph in the template box) into the strokes of `template`.

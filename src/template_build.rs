@@ -401,17 +401,6 @@ fn sample(
     let s = cumulative(dense);
     let total = s[n];
     let keys = &refine_keys(dense, &s, keys, max_edge);
-    let at = |t: f64| -> Point {
-        // Point at arc length t (mod total) along the ring.
-        let t = t.rem_euclid(total);
-        let i = match s.binary_search_by(|v| v.total_cmp(&t)) {
-            Ok(i) => i.min(n - 1),
-            Err(i) => i.saturating_sub(1).min(n - 1),
-        };
-        let seg = s[i + 1] - s[i];
-        let f = if seg > 0.0 { (t - s[i]) / seg } else { 0.0 };
-        dense[i].lerp(dense[(i + 1) % n], f)
-    };
     // Even samples as arc positions, key points marked, corners fixed.
     let mut arcs: Vec<(f64, bool)> = Vec::new();
     let mut fixed: Vec<bool> = Vec::new();
@@ -437,20 +426,6 @@ fn sample(
             key_idx.push(pts.len() as u16);
         }
         pts.push(quantize(*p));
-    }
-    let _ = at;
-    for k in 0..0 {
-        let a = s[keys[k]];
-        let mut b = s[keys[(k + 1) % keys.len()]];
-        if b <= a {
-            b += total;
-        }
-        let m = ((b - a) / max_edge).ceil().max(1.0) as usize;
-        key_idx.push(pts.len() as u16);
-        pts.push(quantize(dense[keys[k]]));
-        for j in 1..m {
-            pts.push(quantize(at(a + (b - a) * j as f64 / m as f64)));
-        }
     }
     // Drop repeats made by rounding, keeping key points.
     let mut out: Vec<Point> = Vec::with_capacity(pts.len());
