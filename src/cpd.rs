@@ -3,10 +3,10 @@
 //!
 //! The moving set Y (M points, the template) is fitted to the fixed set X (N points, the glyph)
 //! as the centroids of a Gaussian mixture with a uniform outlier component of weight `w`.
-//! E-step (paper eq. 7): P[m,n] = exp(−‖x_n − T(y_m)‖²/2σ²) / (Σ_k exp(−‖x_n − T(y_k)‖²/2σ²) + c),
+//! E-step (paper eq. 7): `P[m,n] = exp(−‖x_n − T(y_m)‖²/2σ²) / (Σ_k exp(−‖x_n − T(y_k)‖²/2σ²) + c)`,
 //! c = 2πσ² · w/(1−w) · M/N. M-steps: affine (Fig. 3: B = (X̂ᵀPᵀŶ)(Ŷᵀd(P1)Ŷ)⁻¹, t = μx − Bμy),
 //! non-rigid (Fig. 4: (G + λσ²d(P1)⁻¹)W = d(P1)⁻¹PX − Y, T = Y + GW, with the Gaussian kernel
-//! G[i,j] = exp(−‖y_i − y_j‖²/2β²)).
+//! `G[i,j] = exp(−‖y_i − y_j‖²/2β²)`).
 //!
 //! Both sets are normalised together (zero mean, unit variance of X), so β and λ mean the same
 //! for any font size; results are mapped back. Two speed-ups keep a glyph to milliseconds:

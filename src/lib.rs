@@ -6,7 +6,7 @@
 //! [`decompose`]) → interpolation ([`arap`]) → font ([`output`]).
 //! The stroke templates are [`template`] (built by [`template_build`]); shared geometry lives in
 //! [`geometry`] and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
-//! [`convert`] and [`compare`]; [`draw`] makes SVG sheets and [`bench`] the benchmark figures.
+//! [`convert`] and [`compare`]; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
 #![warn(missing_docs)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 
