@@ -653,32 +653,43 @@ pub fn decompose(
             }
             o
         };
+        // Each candidate is judged with its hidden runs following the visible points at their
+        // ends, as they will: judged with hidden parts where the field left them, a good fit
+        // of the visible outline can seem to cross them.
         let ok = |p: &[Point]| is_simple(p) && signed_area(p) > 0.0;
-        let mut out = combine(None);
+        let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
+            let followed = follow_hidden(c, &p, &st.visible);
+            if ok(&followed) {
+                Some(followed)
+            } else if ok(&p) {
+                Some(p)
+            } else {
+                None
+            }
+        };
         let mut reverted = false;
-        if !ok(&out) {
-            reverted = true;
-            match (0..runs.len()).map(|r| combine(Some(r))).find(|p| ok(p)) {
-                Some(p) => out = p,
-                None => {
-                    out = c.clone();
-                    for (r, run) in runs.iter().enumerate() {
-                        let mut trial = out.clone();
-                        for &v in &run.0 {
-                            trial[v] = fitted_runs[r][v];
+        let mut out = match settle(combine(None)) {
+            Some(p) => p,
+            None => {
+                reverted = true;
+                match (0..runs.len()).find_map(|r| settle(combine(Some(r)))) {
+                    Some(p) => p,
+                    None => {
+                        let mut o = c.clone();
+                        for (r, run) in runs.iter().enumerate() {
+                            let mut trial = o.clone();
+                            for &v in &run.0 {
+                                trial[v] = fitted_runs[r][v];
+                            }
+                            if ok(&trial) {
+                                o = trial;
+                            }
                         }
-                        if ok(&trial) {
-                            out = trial;
-                        }
+                        settle(o.clone()).unwrap_or(o)
                     }
                 }
             }
-        }
-        // Hidden runs follow the visible points at their ends.
-        let blended = follow_hidden(c, &out, &st.visible);
-        if is_simple(&blended) && signed_area(&blended) > 0.0 {
-            out = blended;
-        }
+        };
         if reverted {
             warnings.push(Warning::SelfIntersecting { stroke: s });
         }

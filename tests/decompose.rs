@@ -129,11 +129,22 @@ fn decomposition_is_the_same_on_any_number_of_threads() {
     let placement = Placement::estimate(&font);
     let chars: Vec<char> = font_hanzi(&font).into_iter().step_by(7).collect();
     let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
-        pool.install(|| decompose_chars(&font, &placement, Templates::embedded().unwrap(), &chars, &Default::default()))
-            .into_iter()
-            .map(|r| r.result.map(|d| (d.strokes, d.iou, d.warnings)))
-            .collect::<Vec<_>>()
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            decompose_chars(
+                &font,
+                &placement,
+                Templates::embedded().unwrap(),
+                &chars,
+                &Default::default(),
+            )
+        })
+        .into_iter()
+        .map(|r| r.result.map(|d| (d.strokes, d.iou, d.warnings)))
+        .collect::<Vec<_>>()
     };
     let (one, two) = (run(1), run(2));
     assert!(one == two, "results differ between 1 and 2 threads");
