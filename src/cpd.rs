@@ -116,11 +116,25 @@ impl Deformation {
     }
 }
 
-fn normalisation(x: &[Point]) -> (Vec2, f64) {
+/// Both sets in X's normalised frame (zero mean, unit variance of X), with the centre and scale.
+fn normalise(x: &[Point], y: &[Point]) -> (Vec2, f64, Vec<Vec2>, Vec<Vec2>) {
     let n = x.len().max(1) as f64;
     let c = x.iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / n;
     let var = x.iter().map(|p| (p.to_vec2() - c).hypot2()).sum::<f64>() / n;
-    (c, var.sqrt().max(1e-9))
+    let s = var.sqrt().max(1e-9);
+    let frame = |v: &[Point]| v.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    (c, s, frame(x), frame(y))
+}
+
+impl CpdStats {
+    /// No registration was run (too few points).
+    fn none() -> CpdStats {
+        CpdStats {
+            iterations: 0,
+            converged: false,
+            sigma2: 0.0,
+        }
+    }
 }
 
 /// e^x for −700 < x ≤ 0, to about 1e-8 relative: 2^i·2^f, i the nearest integer, with the
@@ -218,18 +232,9 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
         t: Vec2::ZERO,
     };
     if x.len() < 3 || y.len() < 3 {
-        return (
-            identity,
-            CpdStats {
-                iterations: 0,
-                converged: false,
-                sigma2: 0.0,
-            },
-        );
+        return (identity, CpdStats::none());
     }
-    let (c, s) = normalisation(x);
-    let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
-    let ys: Vec<Vec2> = y.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let (c, s, xs, ys) = normalise(x, y);
     let mut b = Matrix2::identity();
     let mut t = Vec2::ZERO;
     let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
@@ -316,19 +321,9 @@ pub fn nonrigid(
 ) -> (Deformation, Vec<Point>, CpdStats) {
     let m = y.len();
     if x.len() < 3 || m < 3 {
-        return (
-            Deformation::identity(),
-            y.to_vec(),
-            CpdStats {
-                iterations: 0,
-                converged: false,
-                sigma2: 0.0,
-            },
-        );
+        return (Deformation::identity(), y.to_vec(), CpdStats::none());
     }
-    let (c, s) = normalisation(x);
-    let xs: Vec<Vec2> = x.iter().map(|p| (p.to_vec2() - c) / s).collect();
-    let ys: Vec<Vec2> = y.iter().map(|p| (p.to_vec2() - c) / s).collect();
+    let (c, s, xs, ys) = normalise(x, y);
     let kb = -0.5 / (params.beta * params.beta);
     let g = DMatrix::from_fn(m, m, |i, j| (kb * (ys[i] - ys[j]).hypot2()).exp());
     // Low-rank kernel: leading eigenpairs.
