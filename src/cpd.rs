@@ -169,6 +169,55 @@ impl Posterior {
     fn row(&self, m: usize) -> &[f64] {
         &self.p[m * self.n..(m + 1) * self.n]
     }
+
+    /// Row m of P·X: Σ_n P[m,n]·x_n.
+    fn px(&self, m: usize, x: &[Vec2]) -> Vec2 {
+        self.row(m)
+            .iter()
+            .zip(x)
+            .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p)
+    }
+}
+
+/// The EM loop both registrations share. Each iteration runs the E-step on the moved points,
+/// then `m_step`, which updates the registration's own transform from the posterior and the
+/// current σ² and returns the new σ² and the newly moved points (`None` stops: a singular
+/// system). Convergence is judged on the negative log-likelihood of the E-step,
+/// −Σₙ ln(Σₘ exp(·) + c) + N_P·ln σ², all at the σ² the E-step used.
+fn em(
+    xs: &[Vec2],
+    mut ty: Vec<Vec2>,
+    params: &CpdParams,
+    scale: f64,
+    mut m_step: impl FnMut(&Posterior, f64) -> Option<(f64, Vec<Vec2>)>,
+) -> CpdStats {
+    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(xs, &ty));
+    let mut prev = f64::INFINITY;
+    let mut stats = CpdStats {
+        iterations: 0,
+        converged: false,
+        sigma2: sigma2 * scale * scale,
+    };
+    for it in 0..params.max_iterations {
+        let post = e_step(xs, &ty, sigma2, params.w);
+        stats.iterations = it + 1;
+        if post.np < 1e-9 {
+            break;
+        }
+        let objective = post.objective + post.np * sigma2.ln();
+        let Some((next, moved)) = m_step(&post, sigma2) else {
+            break;
+        };
+        sigma2 = next;
+        ty = moved;
+        stats.sigma2 = sigma2 * scale * scale;
+        if (prev - objective).abs() / objective.abs().max(1e-12) < params.tolerance {
+            stats.converged = true;
+            break;
+        }
+        prev = objective;
+    }
+    stats
 }
 
 fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64) -> Posterior {
@@ -237,22 +286,8 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
     let (c, s, xs, ys) = normalise(x, y);
     let mut b = Matrix2::identity();
     let mut t = Vec2::ZERO;
-    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
-    let mut prev = f64::INFINITY;
-    let mut stats = CpdStats {
-        iterations: 0,
-        converged: false,
-        sigma2,
-    };
-    for it in 0..params.max_iterations {
-        let ty: Vec<Vec2> = ys.iter().map(|v| mat_vec(&b, *v) + t).collect();
-        let post = e_step(&xs, &ty, sigma2, params.w);
-        stats.iterations = it + 1;
-        if post.np < 1e-9 {
-            break;
-        }
-        let objective = post.objective + post.np * sigma2.ln();
-        // M-step (affine).
+    let stats = em(&xs, ys.clone(), params, s, |post, _| {
+        // M-step (affine, paper Fig. 3).
         let mu_x = xs
             .iter()
             .zip(&post.pt1)
@@ -264,27 +299,17 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
             .fold(Vec2::ZERO, |a, (v, p)| a + *v * *p)
             / post.np;
         let mut a = Matrix2::zeros(); // X̂ᵀPᵀŶ = Σ_m (Σ_n P[m,n] x̂_n) ŷ_mᵀ
-        for i in 0..ys.len() {
-            let yh = ys[i] - mu_y;
-            let px = post
-                .row(i)
-                .iter()
-                .zip(&xs)
-                .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p)
-                - mu_x * post.p1[i];
-            a += Matrix2::new(px.x * yh.x, px.x * yh.y, px.y * yh.x, px.y * yh.y);
-        }
         let mut yy = Matrix2::zeros(); // Ŷᵀd(P1)Ŷ
-        for (i, v) in ys.iter().enumerate() {
-            let yh = *v - mu_y;
+        for (i, y) in ys.iter().enumerate() {
+            let yh = *y - mu_y;
+            let px = post.px(i, &xs) - mu_x * post.p1[i];
+            a += Matrix2::new(px.x * yh.x, px.x * yh.y, px.y * yh.x, px.y * yh.y);
             yy += Matrix2::new(yh.x * yh.x, yh.x * yh.y, yh.y * yh.x, yh.y * yh.y) * post.p1[i];
         }
         // A ridge towards the identity: where Y has (almost) no spread in some direction, as
         // for one straight stroke, B is not determined across it and would squash it flat.
         let ridge = params.ridge * yy.trace() * 0.5;
-        let Some(inv) = (yy + Matrix2::identity() * ridge).try_inverse() else {
-            break;
-        };
+        let inv = (yy + Matrix2::identity() * ridge).try_inverse()?;
         b = (a + Matrix2::identity() * ridge) * inv;
         t = mu_x - mat_vec(&b, mu_y);
         let xx: f64 = xs
@@ -293,14 +318,9 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
             .map(|(v, p)| (*v - mu_x).hypot2() * p)
             .sum();
         let tr = (a * b.transpose()).trace();
-        sigma2 = ((xx - tr) / (2.0 * post.np)).abs().max(1e-10);
-        stats.sigma2 = sigma2 * s * s;
-        if (prev - objective).abs() / objective.abs().max(1e-12) < params.tolerance {
-            stats.converged = true;
-            break;
-        }
-        prev = objective;
-    }
+        let sigma2 = ((xx - tr) / (2.0 * post.np)).abs().max(1e-10);
+        Some((sigma2, ys.iter().map(|v| mat_vec(&b, *v) + t).collect()))
+    });
     // Back to input units: x = s·(B·(y − c)/s + t) + c = B·y + (s·t + c − B·c).
     let t_out = t * s + c - mat_vec(&b, c);
     (Affine2 { b, t: t_out }, stats)
@@ -337,46 +357,28 @@ pub fn nonrigid(
         .map(|&j| eig.eigenvalues[j].max(1e-12))
         .collect();
 
-    let mut w = DMatrix::<f64>::zeros(m, 2);
     let mut ty = ys.clone();
-    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(&xs, &ys));
-    let mut prev = f64::INFINITY;
-    let mut stats = CpdStats {
-        iterations: 0,
-        converged: false,
-        sigma2,
-    };
-    for it in 0..params.max_iterations {
-        let post = e_step(&xs, &ty, sigma2, params.w);
-        stats.iterations = it + 1;
-        if post.np < 1e-9 {
-            break;
-        }
-        // Right-hand side: d(P1)⁻¹PX − Y, solved as (G + s·D⁻¹)W = R with D = d(P1), s = λσ².
-        // Multiply through by D: (D·G + s)W = PX − D·Y; with G ≈ QΛQᵀ and Woodbury:
-        // W = (1/s)[R' − D·Q(Λ⁻¹·s + QᵀD Q)⁻¹QᵀR'], R' = PX − D·Y.
+    let mut w = DMatrix::<f64>::zeros(m, 2);
+    let stats = em(&xs, ys.clone(), params, s, |post, sigma2| {
+        // M-step (non-rigid, paper Fig. 4): (G + s·D⁻¹)W = R with D = d(P1), s = λσ²,
+        // R = d(P1)⁻¹PX − Y. Multiplied through by D, (D·G + s)W = PX − D·Y; with G ≈ QΛQᵀ and
+        // Woodbury, W = (1/s)[R' − D·Q(Λ⁻¹·s + QᵀD Q)⁻¹QᵀR'], R' = PX − D·Y.
         let sl = params.lambda * sigma2;
-        let mut r = DMatrix::<f64>::zeros(m, 2);
-        let mut pxs = Vec::with_capacity(m);
-        for i in 0..m {
-            let px = post
-                .row(i)
-                .iter()
-                .zip(&xs)
-                .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p);
-            pxs.push(px);
-            let d = px - ys[i] * post.p1[i];
-            r[(i, 0)] = d.x;
-            r[(i, 1)] = d.y;
-        }
+        let pxs: Vec<Vec2> = (0..m).map(|i| post.px(i, &xs)).collect();
+        let r = DMatrix::from_fn(m, 2, |i, c| {
+            let d = pxs[i] - ys[i] * post.p1[i];
+            if c == 0 {
+                d.x
+            } else {
+                d.y
+            }
+        });
         let dq = DMatrix::from_fn(m, k, |i, j| q[(i, j)] * post.p1[i]);
         let mut inner = q.transpose() * &dq;
         for j in 0..k {
             inner[(j, j)] += sl / lam[j];
         }
-        let qtr = q.transpose() * &r;
-        let Some(chol) = inner.cholesky() else { break };
-        let z = chol.solve(&qtr);
+        let z = inner.cholesky()?.solve(&(q.transpose() * &r));
         w = (r - dq * z) / sl;
         // T = Y + G·W with the low-rank G.
         let mut qtw = q.transpose() * &w;
@@ -385,26 +387,19 @@ pub fn nonrigid(
             qtw[(j, 1)] *= lam[j];
         }
         let gw = &q * qtw;
-        for i in 0..m {
-            ty[i] = ys[i] + Vec2::new(gw[(i, 0)], gw[(i, 1)]);
-        }
+        let moved: Vec<Vec2> = (0..m)
+            .map(|i| ys[i] + Vec2::new(gw[(i, 0)], gw[(i, 1)]))
+            .collect();
         // σ² update (Fig. 4).
         let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| v.hypot2() * p).sum();
-        let mut pxt = 0.0;
-        let mut tt = 0.0;
-        for i in 0..m {
-            pxt += pxs[i].dot(ty[i]);
-            tt += post.p1[i] * ty[i].hypot2();
-        }
-        sigma2 = ((xx - 2.0 * pxt + tt) / (2.0 * post.np)).abs().max(1e-10);
-        stats.sigma2 = sigma2 * s * s;
-        let objective = post.objective + post.np * sigma2.ln();
-        if (prev - objective).abs() / objective.abs().max(1e-12) < params.tolerance {
-            stats.converged = true;
-            break;
-        }
-        prev = objective;
-    }
+        let pxt: f64 = (0..m).map(|i| pxs[i].dot(moved[i])).sum();
+        let tt: f64 = (0..m).map(|i| post.p1[i] * moved[i].hypot2()).sum();
+        ty.clone_from(&moved);
+        Some((
+            ((xx - 2.0 * pxt + tt) / (2.0 * post.np)).abs().max(1e-10),
+            moved,
+        ))
+    });
     // The iterations used the low-rank kernel; for the field to reproduce T exactly at Y with
     // the exact kernel, re-solve G·W' = T − Y once (a tiny ridge keeps G positive definite).
     let disp = DMatrix::from_fn(m, 2, |i, c| {
