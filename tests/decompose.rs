@@ -76,8 +76,8 @@ fn the_template_font_is_cut_into_the_template_strokes() {
         percentile(&ious, 5.0)
     );
     // Each recovered stroke lies on its template stroke. The font's units are the template's, so
-    // the truth in the placed frame is the template stroke under the same placement. Measured
-    // mean 0.936 on the full font; the issue's 0.95 is not reached yet.
+    // the truth in the placed frame is the template stroke under the same placement. The issue
+    // asks for a mean of at least 0.95 (measured: 0.965 on this subset, 0.968 on the full font).
     let mut stroke_ious = Vec::new();
     for r in &results {
         let (Some(t), Ok(d)) = (&r.template, &r.result) else {
@@ -95,7 +95,7 @@ fn the_template_font_is_cut_into_the_template_strokes() {
     let share = stroke_ious.iter().filter(|&&v| v >= 0.8).count() as f64 / stroke_ious.len() as f64;
     let mean = stroke_ious.iter().sum::<f64>() / stroke_ious.len() as f64;
     assert!(
-        mean >= 0.92 && share >= 0.97,
+        mean >= 0.95 && share >= 0.98,
         "stroke IoU mean {mean:.4}, share >= 0.8: {share:.4}"
     );
 }
