@@ -105,7 +105,8 @@ impl Interpolator {
             let inv = e.try_inverse().ok_or(ArapError::Degenerate(i))?;
             let a = edges(target, t) * inv; // eq. 1
                                             // det A = det F / det E: negative exactly when the triangle flips.
-            if a.determinant() <= 0.0 {
+                                            // A target triangle may be flat (det A = 0, up to rounding); it must not flip.
+            if a.determinant() < -1e-9 {
                 return Err(ArapError::Inverted(i));
             }
             let (theta, s) = polar(&a); // eq. 2
@@ -289,15 +290,18 @@ impl Interpolator {
     }
 }
 
-/// Indices of the triangles whose orientation in `points` differs from their orientation in
-/// `reference` (or that have no area).
+/// Indices of the triangles whose orientation in `points` is the opposite of their orientation
+/// in `reference`, beyond rounding (a triangle that only becomes flat is not counted; see
+/// [`crate::mesh::FLAT`]).
 pub fn inverted(reference: &[Point], points: &[Point], tris: &[[u32; 3]]) -> Vec<usize> {
+    use crate::mesh::{orientation, Orientation};
+    let flipped = |t: &[u32; 3]| [t[0], t[2], t[1]];
     tris.iter()
         .enumerate()
         .filter(|(_, t)| {
-            let a = edges(reference, t).determinant();
-            let b = edges(points, t).determinant();
-            a * b <= 0.0
+            let reversed = orientation(reference, t) == Orientation::Inverted;
+            let t = if reversed { flipped(t) } else { **t };
+            orientation(points, &t) == Orientation::Inverted
         })
         .map(|(i, _)| i)
         .collect()

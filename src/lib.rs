@@ -3,7 +3,8 @@
 //! The pipeline, one module per stage, data flowing one way:
 //! font ([`input`]) → placement in the template box ([`placement`]) → outline ([`outline`]) →
 //! skeleton ([`skeleton`]) → registration ([`cpd`]) → strokes ([`strokes`], over a whole font
-//! [`decompose`]) → interpolation ([`arap`]) → font ([`output`]).
+//! [`decompose`]) → mesh ([`mesh`]; [`generic`] for glyphs without strokes) → interpolation
+//! ([`arap`]) → outline fit ([`fit`]) → font ([`output`]). [`morph`] runs them for a font pair.
 //! The stroke templates are [`template`] (built by [`template_build`]); shared geometry lives in
 //! [`geometry`] and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
 //! [`convert`] and [`compare`]; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
@@ -20,8 +21,12 @@ pub mod cpd;
 pub mod decompose;
 pub mod draw;
 pub mod error;
+pub mod fit;
+pub mod generic;
 pub mod geometry;
 pub mod input;
+pub mod mesh;
+pub mod morph;
 pub mod outline;
 pub mod output;
 pub mod placement;

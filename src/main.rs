@@ -15,6 +15,34 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Morph two fonts: every glyph a fraction T of the way from SOURCE's style to TARGET's.
+    Morph {
+        /// Source font (t = 0): PATH, or PATH#N for face N of a collection (.ttc).
+        source: String,
+        /// Target font (t = 1).
+        target: String,
+        /// How far from source to target, from 0 to 1.
+        #[arg(short, long, allow_negative_numbers = true)]
+        t: f64,
+        /// Output TrueType font.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Write a JSON report: per glyph the method, fidelity, mesh repairs and warnings.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Characters to morph: gb2312, gb2312-hanzi, gb2312-symbols, chars:STRING or file:PATH.
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// Worker threads (default: one per core). The output does not depend on it.
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Family name of the output font (default: made from the inputs' names and t).
+        #[arg(long)]
+        family_name: Option<String>,
+        /// No progress bar and no summary; errors only.
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Write the chosen characters of one font as a TrueType font.
     Convert {
         /// Input font: PATH, or PATH#N for face N of a collection (.ttc).
@@ -134,6 +162,30 @@ enum BenchWhat {
 
 fn run(cli: Cli) -> zimorph::Result<()> {
     match cli.command {
+        Command::Morph {
+            source,
+            target,
+            t,
+            output,
+            report,
+            charset,
+            jobs,
+            family_name,
+            quiet,
+        } => {
+            use std::io::IsTerminal;
+            let opts = zimorph::morph::MorphOptions {
+                charset: Charset::parse(&charset)?,
+                family_name,
+                jobs,
+                progress: !quiet && std::io::stderr().is_terminal(),
+            };
+            let r =
+                zimorph::morph::run_morph(&source, &target, t, &output, report.as_deref(), &opts)?;
+            if !quiet {
+                eprintln!("wrote {}: {}", output.display(), r.summary());
+            }
+        }
         Command::Convert {
             font,
             output,

@@ -229,6 +229,15 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
     }
 }
 
+/// How many points (on- and off-curve, implied on-curve points left out) a glyph with this
+/// outline has once written.
+pub fn point_count(path: &BezPath) -> usize {
+    match simple_glyph(0, path) {
+        Ok(WGlyph::Simple(g)) => g.contours.iter().map(|c| c.len()).sum(),
+        _ => 0,
+    }
+}
+
 fn simple_glyph(gid: u16, path: &BezPath) -> Result<WGlyph, GlyphError> {
     if path.elements().is_empty() {
         return Ok(WGlyph::Empty);

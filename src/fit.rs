@@ -1,0 +1,245 @@
+//! Outline fit: closed polygons (a morphed glyph's boundary) back to TrueType curves — lines
+//! and quadratic Béziers, with as few points as the accuracy allows.
+//!
+//! 1. Each ring is cut at its corners (vertices where the boundary turns by more than
+//!    [`CORNER_DEG`]); corners become on-curve points, so they stay sharp.
+//! 2. Each run between corners is resampled evenly ([`SAMPLE_STEP`]).
+//! 3. Greedily from the start of the run, the longest span that one piece fits within the
+//!    accuracy is taken: a line if every sample is that near the chord, else the quadratic
+//!    through the span's ends whose control point fits the samples best (least squares).
+//!
+//! Why not kurbo's fitting: `fit_to_bezpath` returns cubics, and converting them to quadratics
+//! within a font unit took 2–4 quadratics per cubic (about three times the points of the
+//! glyphs being morphed); its optimising variant is too slow for thousands of glyphs. Fitting
+//! quadratics directly is the small piece no crate provides.
+
+use crate::geometry::resample_open;
+use kurbo::{BezPath, Line, ParamCurveNearest, Point, QuadBez, Vec2};
+
+/// A vertex where the boundary turns by more than this is a corner.
+pub const CORNER_DEG: f64 = 40.0;
+/// Sample spacing along a run, as a multiple of the accuracy.
+const SAMPLE_STEP: f64 = 3.0;
+/// Points closer than this (in units of the accuracy) are merged before fitting.
+const MERGE: f64 = 1e-3;
+
+/// Appends the fit of each closed ring to `out`, within about `accuracy` of the rings.
+pub fn fit_rings(rings: &[Vec<Point>], accuracy: f64, out: &mut BezPath) {
+    for ring in rings {
+        fit_ring(ring, accuracy, out);
+    }
+}
+
+/// Appends the fit of one closed ring (last point not repeated) to `out`.
+pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
+    let merge = MERGE * accuracy;
+    let mut pts: Vec<Point> = Vec::with_capacity(ring.len());
+    for &p in ring {
+        if pts.last().is_none_or(|q: &Point| (p - *q).hypot() > merge) {
+            pts.push(p);
+        }
+    }
+    while pts.len() > 1 && (pts[0] - pts[pts.len() - 1]).hypot() <= merge {
+        pts.pop();
+    }
+    let n = pts.len();
+    if n < 3 {
+        return;
+    }
+    let cos_corner = CORNER_DEG.to_radians().cos();
+    let corners: Vec<usize> = (0..n)
+        .filter(|&i| {
+            let d0 = (pts[i] - pts[(i + n - 1) % n]).normalize();
+            let d1 = (pts[(i + 1) % n] - pts[i]).normalize();
+            d0.dot(d1) < cos_corner
+        })
+        .collect();
+    let step = SAMPLE_STEP * accuracy;
+    if corners.is_empty() {
+        // One smooth closed run, from its first point round to it again.
+        let mut closed = pts.clone();
+        closed.push(pts[0]);
+        let s = resample_open(&closed, step);
+        out.move_to(s[0]);
+        fit_samples(&s, accuracy, out);
+    } else {
+        out.move_to(pts[corners[0]]);
+        for (k, &c) in corners.iter().enumerate() {
+            let next = corners[(k + 1) % corners.len()];
+            let len = (next + n - c - 1) % n + 1;
+            let run: Vec<Point> = (0..=len).map(|j| pts[(c + j) % n]).collect();
+            fit_samples(&resample_open(&run, step), accuracy, out);
+        }
+    }
+    out.close_path();
+}
+
+/// One piece over samples `i..=j`: a line or a quadratic that every sample between lies within
+/// `accuracy` of, if there is one.
+fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>> {
+    let (p0, p2) = (s[i], s[j]);
+    let a2 = accuracy * accuracy;
+    let chord = Line::new(p0, p2);
+    if s[i + 1..j]
+        .iter()
+        .all(|&p| chord.nearest(p, 1e-9).distance_sq <= a2)
+    {
+        return Some(None);
+    }
+    // Control point: least squares over the samples, at their chord-length parameters,
+    // then once more at the parameters of their nearest points on the first fit. Unlike
+    // the meeting point of the end tangents it centres the error on the data instead of
+    // leaving the curve on one side (which would shrink or swell every stroke).
+    let span = &s[i..=j];
+    let mut u = vec![0.0; span.len()];
+    for k in 1..span.len() {
+        u[k] = u[k - 1] + (span[k] - span[k - 1]).hypot();
+    }
+    let total = u[span.len() - 1];
+    if total <= 0.0 {
+        return None;
+    }
+    u.iter_mut().for_each(|v| *v /= total);
+    let solve = |u: &[f64]| {
+        let (mut num, mut den) = (Vec2::ZERO, 0.0);
+        for (k, &p) in span.iter().enumerate() {
+            let t = u[k];
+            let b1 = 2.0 * t * (1.0 - t);
+            let r = p.to_vec2() - p0.to_vec2() * ((1.0 - t) * (1.0 - t)) - p2.to_vec2() * (t * t);
+            num += r * b1;
+            den += b1 * b1;
+        }
+        (den > 1e-12).then(|| (num / den).to_point())
+    };
+    let mut p1 = solve(&u)?;
+    let q = QuadBez::new(p0, p1, p2);
+    for (k, &p) in span.iter().enumerate().take(span.len() - 1).skip(1) {
+        u[k] = q.nearest(p, 1e-9).t;
+    }
+    p1 = solve(&u)?;
+    let q = QuadBez::new(p0, p1, p2);
+    s[i + 1..j]
+        .iter()
+        .all(|&p| q.nearest(p, 1e-9).distance_sq <= a2)
+        .then_some(Some(p1))
+}
+
+/// Greedy fit of samples `s` (the path is already at `s[0]`).
+fn fit_samples(s: &[Point], accuracy: f64, out: &mut BezPath) {
+    let last = s.len() - 1;
+    let mut i = 0;
+    while i < last {
+        // Exponential then binary search for the longest span that fits.
+        let mut good = i + 1;
+        let mut good_piece = None;
+        let mut step = 1;
+        let mut bad = None;
+        while good < last {
+            let j = (i + step * 2).min(last);
+            match piece(s, i, j, accuracy) {
+                Some(p) => {
+                    good = j;
+                    good_piece = p;
+                    step *= 2;
+                }
+                None => {
+                    bad = Some(j);
+                    break;
+                }
+            }
+        }
+        if let Some(mut hi) = bad {
+            while hi - good > 1 {
+                let mid = (good + hi) / 2;
+                match piece(s, i, mid, accuracy) {
+                    Some(p) => {
+                        good = mid;
+                        good_piece = p;
+                    }
+                    None => hi = mid,
+                }
+            }
+        }
+        if good == i + 1 {
+            good_piece = None; // two neighbouring samples: a line
+        }
+        match good_piece {
+            Some(p1) => out.quad_to(p1, s[good]),
+            None => out.line_to(s[good]),
+        }
+        i = good;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{flatten, iou};
+    use kurbo::ParamCurve;
+
+    fn circle(r: f64, n: usize) -> Vec<Point> {
+        (0..n)
+            .map(|k| {
+                let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                Point::new(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    }
+
+    /// The largest distance from any of `pts` to the path, and from the path to the polygon.
+    fn max_distance_to(path: &BezPath, pts: &[Point]) -> f64 {
+        let segs: Vec<_> = path.segments().collect();
+        pts.iter()
+            .map(|&p| {
+                segs.iter()
+                    .map(|s| kurbo::ParamCurveNearest::nearest(s, p, 1e-6).distance_sq)
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_sampled_circle_becomes_a_few_quadratics_through_its_points() {
+        let ring = circle(200.0, 150);
+        let mut path = BezPath::new();
+        fit_ring(&ring, 0.5, &mut path);
+        let segs = path.segments().count();
+        assert!(segs <= 16, "{segs} segments for a circle");
+        let d = max_distance_to(&path, &ring);
+        assert!(d <= 0.5 + 0.1, "max distance {d}");
+        let v = iou(&flatten(&path, 0.01), &[ring.clone()]);
+        assert!(v > 0.997, "iou {v}");
+    }
+
+    #[test]
+    fn corners_stay_sharp_and_straight_sides_are_lines() {
+        // A square with a round cap on top: corners at the bottom, smooth joins at the top.
+        let mut ring = vec![Point::new(-100.0, -100.0), Point::new(100.0, -100.0)];
+        for k in 0..=40 {
+            let a = k as f64 / 40.0 * std::f64::consts::PI;
+            ring.push(Point::new(100.0 * a.cos(), 100.0 + 100.0 * a.sin()));
+        }
+        ring.push(Point::new(-100.0, -100.0 + 1e-4)); // a near-duplicate is merged
+        let mut path = BezPath::new();
+        fit_ring(&ring, 0.5, &mut path);
+        let ends: Vec<Point> = path.segments().map(|s| s.end()).collect();
+        for c in [(-100.0, -100.0), (100.0, -100.0)] {
+            let c = Point::new(c.0, c.1);
+            assert!(
+                ends.iter().any(|e| (*e - c).hypot() < 1e-6),
+                "corner {c:?} kept"
+            );
+        }
+        let lines = path
+            .segments()
+            .filter(|s| matches!(s, kurbo::PathSeg::Line(_)))
+            .count();
+        assert!(lines >= 3, "the three straight sides are lines");
+        assert!(path.segments().count() <= 12);
+        let d = max_distance_to(&path, &ring);
+        assert!(d <= 0.5 + 0.1, "max distance {d}");
+        let v = iou(&flatten(&path, 0.01), &[ring.clone()]);
+        assert!(v > 0.997, "iou {v}");
+    }
+}

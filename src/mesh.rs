@@ -1,0 +1,358 @@
+//! Mesh (paper §2.3, fig. 6): isomorphic triangulations of a source and a target shape whose
+//! vertices correspond one to one.
+//!
+//! For a hanzi the mesh is the template's: each stroke polygon's triangulation and the
+//! connection triangles that join the strokes, applied to both fonts' stroke polygons (which
+//! have the template's vertex counts, so the two meshes are isomorphic by construction). A
+//! triangle may still come out inverted or flat in one font — a stroke registered with a fold,
+//! a connection triangle spanning strokes that moved apart differently. Interpolating through a
+//! flip folds the morph over itself, so every such stroke is given a triangulation valid in
+//! both shapes ([`compatible_triangulation`]): the constrained Delaunay triangulation of the
+//! source polygon or of the target polygon when it is valid in the other, else ear clipping
+//! that only cuts ears convex and empty in both. A connection triangle that is invalid is left
+//! out (the strokes stay joined by the others). What was found and mended is counted in
+//! [`MeshReport`].
+
+use crate::geometry::{signed_area, Polygon};
+use crate::template::Template;
+use crate::triangulate::{triangle_area, triangulate_polygon};
+use kurbo::Point;
+
+/// A triangle whose area is at most this share of its longest edge squared is flat: its
+/// corners are collinear up to rounding (samples along a straight side of a glyph). A flat
+/// triangle is not a fold; it simply has no shape of its own to keep.
+pub const FLAT: f64 = 1e-6;
+
+/// How a triangle lies in one shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Orientation {
+    /// Counter-clockwise with area.
+    Positive,
+    /// No area to speak of ([`FLAT`]).
+    Flat,
+    /// Clockwise: the mesh folds over here.
+    Inverted,
+}
+
+/// How triangle `t` lies in the shape whose vertices are `p`.
+pub fn orientation(p: &[Point], t: &[u32; 3]) -> Orientation {
+    let (a, b, c) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+    let area = triangle_area(a, b, c);
+    let l2 = (b - a).hypot2().max((c - b).hypot2()).max((a - c).hypot2());
+    if area > FLAT * l2 {
+        Orientation::Positive
+    } else if area >= -FLAT * l2 {
+        Orientation::Flat
+    } else {
+        Orientation::Inverted
+    }
+}
+
+/// What the mesh check found in one glyph.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct MeshReport {
+    /// Triangles of the template mesh that were inverted or flat in the source or the target.
+    pub inverted: usize,
+    /// Strokes (or contours) given a new triangulation valid in both shapes.
+    pub retriangulated: usize,
+    /// Rings (strokes or contours) for which no triangulation valid in both shapes was found —
+    /// a polygon that crosses itself in one font, or two shapes too different for any
+    /// triangulation without added points. They keep the triangles that are valid in both.
+    pub unmended: usize,
+    /// Triangles those rings lack (of the n − 2 a full triangulation has).
+    pub left_out: usize,
+    /// Connection triangles left out because they were inverted.
+    pub dropped_links: usize,
+    /// Triangles left out of the interpolation because they have no area in the source or the
+    /// target (their corners lie on one straight side); not folds.
+    pub flat: usize,
+}
+
+impl MeshReport {
+    /// Adds another report's counts.
+    pub fn add(&mut self, o: &MeshReport) {
+        self.inverted += o.inverted;
+        self.retriangulated += o.retriangulated;
+        self.unmended += o.unmended;
+        self.left_out += o.left_out;
+        self.dropped_links += o.dropped_links;
+        self.flat += o.flat;
+    }
+}
+
+/// Two compatible meshes: corresponding vertices, one triangle list.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Mesh {
+    pub source: Vec<Point>,
+    pub target: Vec<Point>,
+    pub tris: Vec<[u32; 3]>,
+    /// The boundary rings: vertex ranges `rings[i]..rings[i + 1]` of `source`/`target`, each a
+    /// closed polygon (a stroke, or a contour of a generic morph).
+    pub rings: Vec<usize>,
+    pub report: MeshReport,
+}
+
+impl Mesh {
+    /// The rings of a shape whose vertices are `points` (source, target or intermediate).
+    pub fn polygons(&self, points: &[Point]) -> Vec<Polygon> {
+        self.rings
+            .windows(2)
+            .map(|w| points[w[0]..w[1]].to_vec())
+            .collect()
+    }
+
+    /// Appends one ring pair with its own triangulation (indices local to the ring), checking
+    /// it and mending it as the module describes.
+    pub fn push_ring(&mut self, a: &[Point], b: &[Point], tris: Option<&[[u32; 3]]>) {
+        debug_assert_eq!(a.len(), b.len());
+        let base = self.source.len() as u32;
+        if self.rings.is_empty() {
+            self.rings.push(0);
+        }
+        self.source.extend_from_slice(a);
+        self.target.extend_from_slice(b);
+        self.rings.push(self.source.len());
+        let bad = |t: &[[u32; 3]]| t.iter().filter(|t| !valid_in(a, b, t)).count();
+        let given_bad = tris.map(bad);
+        self.report.inverted += given_bad.unwrap_or(0);
+        let local: Vec<[u32; 3]> = match (tris, given_bad) {
+            (Some(t), Some(0)) => t.to_vec(),
+            _ => match compatible_triangulation(a, b) {
+                Some(fixed) => {
+                    if tris.is_some() {
+                        self.report.retriangulated += 1;
+                    }
+                    fixed
+                }
+                None => {
+                    // No triangulation fits both: keep the valid triangles of the candidate
+                    // with the fewest invalid ones, so that nothing flips.
+                    self.report.unmended += 1;
+                    let mut candidates: Vec<Vec<[u32; 3]>> =
+                        tris.iter().map(|t| t.to_vec()).collect();
+                    candidates.extend([a, b].iter().filter_map(|p| triangulate_polygon(p).ok()));
+                    let best = candidates
+                        .into_iter()
+                        .min_by_key(|c| bad(c))
+                        .unwrap_or_default();
+                    let kept: Vec<[u32; 3]> =
+                        best.into_iter().filter(|t| valid_in(a, b, t)).collect();
+                    self.report.left_out += (n_tris(a.len())).saturating_sub(kept.len());
+                    kept
+                }
+            },
+        };
+        for t in &local {
+            self.push_triangle([base + t[0], base + t[1], base + t[2]]);
+        }
+    }
+    /// Adds a triangle known not to be inverted in either shape: to the mesh if it has area in
+    /// both, else it is only counted (a triangle flat in the source has no shape to keep, one
+    /// flat in the target must vanish, which no rigid motion does).
+    fn push_triangle(&mut self, t: [u32; 3]) {
+        if orientation(&self.source, &t) == Orientation::Positive
+            && orientation(&self.target, &t) == Orientation::Positive
+        {
+            self.tris.push(t);
+        } else {
+            self.report.flat += 1;
+        }
+    }
+
+    /// Appends triangles on existing vertices (global indices), keeping the valid ones.
+    pub fn push_links(&mut self, links: impl IntoIterator<Item = [u32; 3]>) {
+        for t in links {
+            if t.iter().all(|&v| (v as usize) < self.source.len())
+                && valid_in(&self.source, &self.target, &t)
+            {
+                self.push_triangle(t);
+            } else {
+                self.report.inverted += 1;
+                self.report.dropped_links += 1;
+            }
+        }
+    }
+}
+
+fn n_tris(n: usize) -> usize {
+    n.saturating_sub(2)
+}
+
+/// Whether triangle `t` is inverted in neither `a` nor `b`.
+fn valid_in(a: &[Point], b: &[Point], t: &[u32; 3]) -> bool {
+    orientation(a, t) != Orientation::Inverted && orientation(b, t) != Orientation::Inverted
+}
+
+/// The template's mesh applied to a glyph's strokes in two fonts: the stroke triangulations
+/// (mended where invalid) and the connection triangles (dropped where invalid).
+///
+/// `source[i]` and `target[i]` must have the vertex count of template stroke `i`.
+pub fn stroke_mesh(template: &Template, source: &[Polygon], target: &[Polygon]) -> Mesh {
+    let mut mesh = Mesh::default();
+    let mut local: Vec<[u32; 3]> = Vec::new();
+    for (s, st) in template.strokes.iter().enumerate() {
+        local.clear();
+        local.extend(
+            st.triangles
+                .iter()
+                .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]),
+        );
+        mesh.push_ring(&source[s], &target[s], Some(&local));
+    }
+    let off = template.vertex_offsets();
+    let g = |v: crate::template::VertexRef| (off[v.stroke as usize] + v.index as usize) as u32;
+    mesh.push_links(
+        template
+            .connections
+            .iter()
+            .map(|c| [g(c[0]), g(c[1]), g(c[2])]),
+    );
+    mesh
+}
+
+/// A triangulation of the polygon pair `a`, `b` (same vertex count, vertices in
+/// correspondence, no new points) none of whose triangles is inverted in either (flat ones
+/// are allowed), or `None` when none was found. Tries the constrained Delaunay triangulation of each polygon,
+/// then ear clipping in both at once. Clockwise pairs are handled by reversing the numbering.
+pub fn compatible_triangulation(a: &[Point], b: &[Point]) -> Option<Vec<[u32; 3]>> {
+    let n = a.len();
+    if n < 3 || b.len() != n {
+        return None;
+    }
+    let (sa, sb) = (signed_area(a), signed_area(b));
+    if sa * sb <= 0.0 {
+        return None; // one is the other's mirror image: no triangulation can fit both
+    }
+    for p in [a, b] {
+        if let Ok(tris) = triangulate_polygon(p) {
+            if tris.iter().all(|t| valid_in(a, b, t)) {
+                return Some(tris);
+            }
+        }
+    }
+    ear_clip_both(a, b, sa < 0.0)
+}
+
+/// Ear clipping of two polygons at once: an ear is cut only where it is convex and contains
+/// no other remaining vertex in both. `reversed` walks clockwise polygons backwards.
+fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3]>> {
+    let n = a.len();
+    let mut ring: Vec<u32> = (0..n as u32).collect();
+    if reversed {
+        ring.reverse();
+    }
+    let mut tris = Vec::with_capacity(n - 2);
+    let inside = |p: &[Point], t: [u32; 3], q: Point| {
+        let (x, y, z) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
+        triangle_area(x, y, q) >= 0.0
+            && triangle_area(y, z, q) >= 0.0
+            && triangle_area(z, x, q) >= 0.0
+    };
+    let mut start = 0;
+    while ring.len() > 3 {
+        let m = ring.len();
+        let mut cut = None;
+        for k in 0..m {
+            let i = (start + k) % m;
+            let t = [ring[(i + m - 1) % m], ring[i], ring[(i + 1) % m]];
+            if !valid_in(a, b, &t) {
+                continue;
+            }
+            let blocked = ring.iter().any(|&v| {
+                !t.contains(&v) && (inside(a, t, a[v as usize]) || inside(b, t, b[v as usize]))
+            });
+            if !blocked {
+                cut = Some((i, t));
+                break;
+            }
+        }
+        let (i, t) = cut?;
+        tris.push(t);
+        ring.remove(i);
+        start = i % ring.len();
+    }
+    let t = [ring[0], ring[1], ring[2]];
+    valid_in(a, b, &t).then(|| {
+        tris.push(t);
+        tris
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[(f64, f64)]) -> Vec<Point> {
+        v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    fn all_valid(a: &[Point], b: &[Point], tris: &[[u32; 3]]) -> bool {
+        tris.iter().all(|t| valid_in(a, b, t))
+    }
+
+    #[test]
+    fn a_triangulation_valid_in_both_is_found_where_each_ones_own_is_not() {
+        // An L whose inner corner moves across the diagonal: the Delaunay triangulations of
+        // the two shapes differ, and one must be chosen that fits both.
+        let a = pts(&[
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (40.0, 10.0),
+            (10.0, 10.0),
+            (10.0, 40.0),
+            (0.0, 40.0),
+        ]);
+        let b = pts(&[
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (40.0, 30.0),
+            (30.0, 30.0),
+            (30.0, 40.0),
+            (0.0, 40.0),
+        ]);
+        let tris = compatible_triangulation(&a, &b).expect("a compatible triangulation exists");
+        assert_eq!(tris.len(), a.len() - 2);
+        assert!(all_valid(&a, &b, &tris));
+        let area: f64 = tris
+            .iter()
+            .map(|t| triangle_area(a[t[0] as usize], a[t[1] as usize], a[t[2] as usize]))
+            .sum();
+        assert!((area - signed_area(&a)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_mirrored_pair_has_no_compatible_triangulation() {
+        let a = pts(&[(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)]);
+        let b: Vec<Point> = a.iter().map(|p| Point::new(-p.x, p.y)).collect();
+        assert_eq!(compatible_triangulation(&a, &b), None);
+    }
+
+    #[test]
+    fn inverted_template_triangles_are_found_and_mended() {
+        // A square triangulated along one diagonal; in the target the square is pushed into a
+        // dart, so that diagonal leaves the shape and its triangles flip.
+        let a = pts(&[(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (0.0, 10.0)]);
+        let b = pts(&[(0.0, 0.0), (10.0, 0.0), (10.0, 10.0), (8.0, 2.0)]);
+        let tris = [[0, 1, 2], [0, 2, 3]];
+        let mut mesh = Mesh::default();
+        mesh.push_ring(&a, &b, Some(&tris));
+        assert_eq!(mesh.report.inverted, 1);
+        assert_eq!(mesh.report.retriangulated, 1);
+        assert_eq!(mesh.report.unmended, 0);
+        assert!(all_valid(&mesh.source, &mesh.target, &mesh.tris));
+        assert_eq!(mesh.tris.len(), 2);
+    }
+
+    #[test]
+    fn invalid_links_are_dropped_and_counted() {
+        let a = pts(&[(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)]);
+        let mut mesh = Mesh::default();
+        mesh.push_ring(&a, &a, None);
+        let c: Vec<Point> = a.iter().map(|p| Point::new(p.x + 20.0, p.y)).collect();
+        mesh.push_ring(&c, &c, None);
+        mesh.push_links([[1, 3, 2], [1, 2, 3]]);
+        assert_eq!(mesh.tris.len(), 3);
+        assert_eq!(mesh.report.dropped_links, 1);
+        assert_eq!(mesh.polygons(&mesh.source).len(), 2);
+    }
+}

@@ -1,0 +1,759 @@
+//! `zimorph morph`: two fonts in, one font out, every glyph a fraction t of the way from the
+//! source style to the target style (paper §2.3).
+//!
+//! Per glyph, in parallel:
+//! 1. both glyphs are read and placed in the template box ([`crate::placement`]);
+//! 2. a hanzi with a template is cut into the template's strokes in both fonts
+//!    ([`crate::strokes`]) and meshed with the template's triangulation ([`crate::mesh`]) —
+//!    the *stroke* method; any other glyph, or a hanzi that could not be cut, gets the
+//!    *generic* morph of its contours ([`crate::generic`]); where even that has no matching,
+//!    the nearer endpoint glyph is used — the *fallback*, named as such in the report;
+//! 3. the mesh pair is prepared for as-rigid-as-possible interpolation once
+//!    ([`crate::arap`]) and evaluated at every requested t, checked for fold-overs at
+//!    t = 0.1 … 0.9;
+//! 4. the morphed polygons are united (non-zero), mapped from the template box to font units
+//!    (the two fonts' placements interpolated), and refitted to curves ([`crate::fit`]).
+//!
+//! Advances and vertical metrics are interpolated the same way. The output's units per em are
+//! the source's; the target is scaled to them. Results do not depend on the thread count.
+
+use crate::arap::{inverted, Interpolator};
+use crate::atomic;
+use crate::charset::Charset;
+use crate::error::{Error, Result};
+use crate::fit::fit_rings;
+use crate::generic::generic_mesh;
+use crate::geometry::{iou, union};
+use crate::input::{Font, FontFile, Glyph};
+use crate::mesh::{stroke_mesh, Mesh, MeshReport};
+use crate::outline::Outline;
+use crate::output::{build_font, point_count, FontMeta, OutGlyph};
+use crate::placement::Placement;
+use crate::strokes::{decompose, DecomposeParams};
+use crate::template::Templates;
+use kurbo::{Affine, BezPath, Point};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Fit accuracy of the output outlines, in font units per 1000 units per em. The writer's
+/// quadratic conversion and grid rounding add at most about half a unit more.
+pub const FIT_ACCURACY: f64 = 0.5;
+
+/// The intermediate t at which every mesh is checked for inverted triangles.
+pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
+
+/// How a glyph was morphed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Cut into the template's strokes in both fonts, stroke meshes interpolated.
+    Stroke,
+    /// Contours matched and interpolated, without strokes.
+    Generic,
+    /// No morph: the endpoint glyph nearer to t (or the only one there is).
+    Fallback,
+}
+
+impl Method {
+    pub const ALL: [Method; 3] = [Method::Stroke, Method::Generic, Method::Fallback];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Stroke => "stroke",
+            Method::Generic => "generic",
+            Method::Fallback => "fallback",
+        }
+    }
+}
+
+/// What a foundry needs to know about one glyph of a morph.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct GlyphReport {
+    pub ch: char,
+    /// The code point, as U+XXXX.
+    pub code: String,
+    pub method: Method,
+    /// Why a better method was not used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// Reconstruction IoU of the source glyph by its strokes (stroke method only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source_iou: Option<f64>,
+    /// Reconstruction IoU of the target glyph by its strokes (stroke method only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_iou: Option<f64>,
+    /// Inverted triangles found and what was done about them.
+    pub mesh: MeshReport,
+    /// Some triangle of the mesh inverts at an intermediate t (0.1 … 0.9).
+    pub fold_over: bool,
+    /// The first intermediate t at which a triangle inverts, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub folds_at: Option<f64>,
+    /// Points of the written glyph (at the first t written).
+    pub points: usize,
+    pub warnings: Vec<String>,
+    /// Seconds spent per stage: read, correspondence, mesh and ARAP set-up, fold check, outline.
+    #[serde(skip)]
+    pub seconds: [f64; 5],
+}
+
+/// Names of the stages in [`GlyphReport::seconds`].
+pub const STAGES: [&str; 5] = [
+    "read",
+    "correspondence",
+    "mesh+arap",
+    "fold check",
+    "outline",
+];
+
+/// What a morph did, glyph by glyph, with totals.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MorphReport {
+    pub source: String,
+    pub target: String,
+    pub t: Vec<f64>,
+    pub glyphs: usize,
+    /// Glyphs per method.
+    pub methods: std::collections::BTreeMap<Method, usize>,
+    pub fold_overs: usize,
+    pub with_warnings: usize,
+    /// Characters of the charset neither font has.
+    pub missing: usize,
+    /// Mean reconstruction IoU over the stroke-method glyphs, source and target.
+    pub mean_source_iou: Option<f64>,
+    pub mean_target_iou: Option<f64>,
+    pub seconds: f64,
+    pub per_glyph: Vec<GlyphReport>,
+}
+
+impl MorphReport {
+    /// Glyphs morphed with `m`.
+    pub fn count(&self, m: Method) -> usize {
+        self.methods.get(&m).copied().unwrap_or(0)
+    }
+
+    /// The one-line summary printed at the end of a morph.
+    pub fn summary(&self) -> String {
+        let methods: Vec<String> = self
+            .methods
+            .iter()
+            .map(|(m, n)| format!("{n} {}", m.name()))
+            .collect();
+        format!(
+            "{} glyphs ({}), {} with warnings, {} fold-overs, {} missing in both fonts, {:.1} s",
+            self.glyphs,
+            methods.join(", "),
+            self.with_warnings,
+            self.fold_overs,
+            self.missing,
+            self.seconds
+        )
+    }
+}
+
+/// What `morph` does besides interpolating.
+#[derive(Debug, Clone)]
+pub struct MorphOptions {
+    pub charset: Charset,
+    /// Family name of the output; made from the inputs' names and t when `None`.
+    pub family_name: Option<String>,
+    /// Worker threads; rayon's default (one per core) when `None`.
+    pub jobs: Option<usize>,
+    /// Draw a progress bar on standard error.
+    pub progress: bool,
+}
+
+/// One input font of a morph, with its placement and its map from the template box to output
+/// font units.
+pub struct Side<'a> {
+    pub font: &'a Font<'a>,
+    pub placement: Placement,
+    /// Output units per font unit (1 for the source).
+    pub scale: f64,
+    /// Template box → output font units.
+    pub to_out: Affine,
+}
+
+impl<'a> Side<'a> {
+    pub fn new(font: &'a Font<'a>, out_upem: u16) -> Side<'a> {
+        let placement = Placement::estimate(font);
+        let scale = out_upem as f64 / font.info.upem as f64;
+        let to_out = Affine::scale(scale) * placement.to_font();
+        Side {
+            font,
+            placement,
+            scale,
+            to_out,
+        }
+    }
+}
+
+/// A morph between two fonts, ready to make glyphs.
+pub struct Morph<'a> {
+    pub source: Side<'a>,
+    pub target: Side<'a>,
+    pub templates: &'static Templates,
+    pub params: DecomposeParams,
+    pub upem: u16,
+}
+
+/// The shape of a glyph prepared for interpolation.
+enum Shape {
+    Mesh {
+        mesh: Mesh,
+        arap: Interpolator,
+    },
+    /// Fallback: the endpoint outlines in the template box (either may be missing).
+    Endpoints(Option<BezPath>, Option<BezPath>),
+}
+
+/// One glyph prepared once, to be evaluated at any t.
+struct Prepared {
+    shape: Shape,
+    advance: (f64, f64),
+    vertical: Option<((f64, f64), (f64, f64))>,
+    report: GlyphReport,
+}
+
+fn lerp(a: f64, b: f64, t: f64) -> f64 {
+    a + (b - a) * t
+}
+
+fn lerp_affine(a: Affine, b: Affine, t: f64) -> Affine {
+    let (x, y) = (a.as_coeffs(), b.as_coeffs());
+    Affine::new(std::array::from_fn(|i| lerp(x[i], y[i], t)))
+}
+
+/// A glyph read from one side: the glyph, and any error reading it.
+fn read(side: &Side, ch: Option<char>, warnings: &mut Vec<String>) -> Option<Glyph> {
+    match side.font.glyph_for_char(ch?) {
+        Some(Ok(g)) => Some(g),
+        Some(Err(e)) => {
+            warnings.push(e.to_string());
+            None
+        }
+        None => None,
+    }
+}
+
+impl<'a> Morph<'a> {
+    /// A morph from `source` to `target`; the output has the source's units per em.
+    pub fn new(source: &'a Font<'a>, target: &'a Font<'a>) -> Result<Morph<'a>> {
+        let upem = source.info.upem;
+        Ok(Morph {
+            source: Side::new(source, upem),
+            target: Side::new(target, upem),
+            templates: Templates::embedded()?,
+            params: DecomposeParams::default(),
+            upem,
+        })
+    }
+
+    /// Template box → output units at `t`.
+    pub fn to_out(&self, t: f64) -> Affine {
+        lerp_affine(self.source.to_out, self.target.to_out, t)
+    }
+
+    fn prepare(&self, out_ch: char, src_ch: Option<char>, tgt_ch: Option<char>) -> Prepared {
+        let clock = Instant::now();
+        let mut seconds = [0.0; 5];
+        let mut warnings = Vec::new();
+        let gs = read(&self.source, src_ch, &mut warnings);
+        let gt = read(&self.target, tgt_ch, &mut warnings);
+        let adv = |g: &Option<Glyph>, s: &Side| g.as_ref().map(|g| g.advance as f64 * s.scale);
+        let (a0, a1) = (adv(&gs, &self.source), adv(&gt, &self.target));
+        let advance = match (a0, a1) {
+            (Some(a), Some(b)) => (a, b),
+            (Some(a), None) => (a, a),
+            (None, Some(b)) => (b, b),
+            (None, None) => (0.0, 0.0),
+        };
+        let vert = |g: &Option<Glyph>, s: &Side| {
+            g.as_ref()
+                .and_then(|g| g.vertical)
+                .map(|(a, o)| (a as f64 * s.scale, o as f64 * s.scale))
+        };
+        let vertical = match (vert(&gs, &self.source), vert(&gt, &self.target)) {
+            (Some(a), Some(b)) => Some((a, b)),
+            (Some(a), None) => Some((a, a)),
+            (None, Some(b)) => Some((b, b)),
+            (None, None) => None,
+        };
+        let in_box = |g: &Option<Glyph>, s: &Side| {
+            g.as_ref().map(|g| {
+                let mut p = g.path.clone();
+                p.apply_affine(s.placement.to_box);
+                p
+            })
+        };
+        let mut report = GlyphReport {
+            ch: out_ch,
+            code: format!("U+{:04X}", out_ch as u32),
+            method: Method::Fallback,
+            reason: None,
+            source_iou: None,
+            target_iou: None,
+            mesh: MeshReport::default(),
+            fold_over: false,
+            folds_at: None,
+            points: 0,
+            warnings: Vec::new(),
+            seconds: [0.0; 5],
+        };
+        let fallback = |report: &mut GlyphReport, reason: String| {
+            report.method = Method::Fallback;
+            report.reason = Some(reason);
+            Shape::Endpoints(in_box(&gs, &self.source), in_box(&gt, &self.target))
+        };
+        let shape = match (&gs, &gt) {
+            (None, None) => fallback(&mut report, "in neither font".into()),
+            (Some(_), None) => fallback(&mut report, "only in the source font".into()),
+            (None, Some(_)) => fallback(&mut report, "only in the target font".into()),
+            (Some(s), Some(t)) => {
+                let os = Outline::from_path(&s.path, self.source.placement.to_box);
+                let ot = Outline::from_path(&t.path, self.target.placement.to_box);
+                seconds[0] = clock.elapsed().as_secs_f64();
+                match self.mesh(out_ch, &os, &ot, &mut report, &mut seconds) {
+                    Ok((mesh, arap)) => Shape::Mesh { mesh, arap },
+                    Err(reason) => fallback(&mut report, reason),
+                }
+            }
+        };
+        // Fold-over check over the intermediate t.
+        let clock = Instant::now();
+        if let Shape::Mesh { mesh, arap } = &shape {
+            report.folds_at = FOLD_CHECK
+                .iter()
+                .copied()
+                .find(|&t| !inverted(&mesh.source, &arap.at(t), &mesh.tris).is_empty());
+            report.fold_over = report.folds_at.is_some();
+        }
+        seconds[3] = clock.elapsed().as_secs_f64();
+        report.warnings.extend(warnings);
+        report.seconds = seconds;
+        Prepared {
+            shape,
+            advance,
+            vertical,
+            report,
+        }
+    }
+
+    /// The stroke mesh of a hanzi, else the generic mesh; `Err` with the reason for falling
+    /// back when neither can be made.
+    fn mesh(
+        &self,
+        ch: char,
+        os: &Outline,
+        ot: &Outline,
+        report: &mut GlyphReport,
+        seconds: &mut [f64; 5],
+    ) -> std::result::Result<(Mesh, Interpolator), String> {
+        if os.is_empty() && ot.is_empty() {
+            report.method = Method::Generic;
+            return Ok((Mesh::default(), empty_interpolator()));
+        }
+        if os.is_empty() || ot.is_empty() {
+            return Err(format!(
+                "the glyph is empty in the {} font",
+                if os.is_empty() { "source" } else { "target" }
+            ));
+        }
+        let mut why_not_strokes = None;
+        if let Some(template) = self.templates.get(ch) {
+            let clock = Instant::now();
+            let ds = decompose(&template, os, &self.params);
+            let dt = decompose(&template, ot, &self.params);
+            seconds[1] = clock.elapsed().as_secs_f64();
+            match (ds, dt) {
+                (Ok(ds), Ok(dt)) => {
+                    let clock = Instant::now();
+                    report.source_iou = Some(ds.iou);
+                    report.target_iou = Some(dt.iou);
+                    for (side, d) in [("source", &ds), ("target", &dt)] {
+                        let mut w: Vec<String> = d
+                            .warnings
+                            .iter()
+                            .map(|w| format!("{side}: {}", w.kind()))
+                            .collect();
+                        w.dedup();
+                        report.warnings.extend(w);
+                    }
+                    let mesh = stroke_mesh(&template, &ds.strokes, &dt.strokes);
+                    let arap = Interpolator::new(&mesh.source, &mesh.target, &mesh.tris);
+                    seconds[2] = clock.elapsed().as_secs_f64();
+                    match arap {
+                        Ok(arap) => {
+                            report.method = Method::Stroke;
+                            report.mesh = mesh.report;
+                            return Ok((mesh, arap));
+                        }
+                        Err(e) => why_not_strokes = Some(format!("stroke mesh: {e}")),
+                    }
+                }
+                (Err(e), _) => why_not_strokes = Some(format!("source font: {e}")),
+                (_, Err(e)) => why_not_strokes = Some(format!("target font: {e}")),
+            }
+        }
+        let clock = Instant::now();
+        let result = generic_mesh(&os.contours, &ot.contours)
+            .map_err(|e| e.to_string())
+            .and_then(|mesh| {
+                Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
+                    .map(|arap| (mesh, arap))
+                    .map_err(|e| format!("generic mesh: {e}"))
+            });
+        seconds[2] += clock.elapsed().as_secs_f64();
+        let reason = |e: String| match &why_not_strokes {
+            Some(w) => format!("{w}; {e}"),
+            None => e,
+        };
+        match result {
+            Ok((mesh, arap)) => {
+                report.method = Method::Generic;
+                report.reason = why_not_strokes;
+                report.mesh = mesh.report;
+                Ok((mesh, arap))
+            }
+            Err(e) => Err(reason(e)),
+        }
+    }
+
+    /// The prepared glyph's outline at `t`, in output units.
+    fn outline_at(&self, p: &Prepared, t: f64) -> BezPath {
+        let to_out = self.to_out(t);
+        match &p.shape {
+            Shape::Mesh { mesh, arap } => {
+                if mesh.source.is_empty() {
+                    return BezPath::new();
+                }
+                let pts = arap.at(t);
+                let rings: Vec<Vec<Point>> = union(&mesh.polygons(&pts))
+                    .into_iter()
+                    .map(|r| r.into_iter().map(|q| to_out * q).collect())
+                    .collect();
+                let mut path = BezPath::new();
+                fit_rings(&rings, FIT_ACCURACY * self.upem as f64 / 1000.0, &mut path);
+                path
+            }
+            Shape::Endpoints(a, b) => {
+                let pick = if t <= 0.5 {
+                    a.as_ref().or(b.as_ref())
+                } else {
+                    b.as_ref().or(a.as_ref())
+                };
+                let mut path = pick.cloned().unwrap_or_default();
+                path.apply_affine(to_out);
+                path
+            }
+        }
+    }
+
+    /// Morphs one glyph at every t of `ts`.
+    pub fn glyph(
+        &self,
+        out_ch: char,
+        src_ch: Option<char>,
+        tgt_ch: Option<char>,
+        ts: &[f64],
+    ) -> (GlyphReport, Vec<OutGlyph>) {
+        let mut p = self.prepare(out_ch, src_ch, tgt_ch);
+        let clock = Instant::now();
+        let glyphs: Vec<OutGlyph> = ts
+            .iter()
+            .map(|&t| {
+                let u = |v: f64| v.round().clamp(0.0, 65535.0) as u16;
+                OutGlyph {
+                    path: self.outline_at(&p, t),
+                    advance: u(lerp(p.advance.0, p.advance.1, t)),
+                    vertical: p.vertical.map(|(a, b)| {
+                        (
+                            u(lerp(a.0, b.0, t)),
+                            lerp(a.1, b.1, t).round().clamp(-32768.0, 32767.0) as i16,
+                        )
+                    }),
+                }
+            })
+            .collect();
+        p.report.points = glyphs.first().map_or(0, |g| point_count(&g.path));
+        p.report.seconds[4] = clock.elapsed().as_secs_f64();
+        (p.report, glyphs)
+    }
+
+    /// Font-wide values at `t`: the metrics of the two fonts interpolated, names and
+    /// permissions from both.
+    pub fn meta(&self, t: f64, family: &str) -> FontMeta {
+        let a = FontMeta::from_info(&self.source.font.info, family);
+        let b = FontMeta::from_info(&self.target.font.info, family).rescaled(self.upem);
+        let i = |x: i16, y: i16| lerp(x as f64, y as f64, t).round() as i16;
+        let u = |x: u16, y: u16| lerp(x as f64, y as f64, t).round() as u16;
+        let names = |f: &Font| f.info.family.clone();
+        let copyright = format!(
+            "Morphed by zimorph from {} ({}) and {} ({})",
+            names(self.source.font),
+            a.copyright,
+            names(self.target.font),
+            b.copyright
+        );
+        let join = |x: &Option<String>, y: &Option<String>| match (x, y) {
+            (Some(x), Some(y)) if x == y => Some(x.clone()),
+            (Some(x), Some(y)) => Some(format!("{x}\n\n{y}")),
+            (x, y) => x.clone().or(y.clone()),
+        };
+        FontMeta {
+            copyright,
+            license: join(&a.license, &b.license),
+            license_url: join(&a.license_url, &b.license_url),
+            hhea: (
+                i(a.hhea.0, b.hhea.0),
+                i(a.hhea.1, b.hhea.1),
+                i(a.hhea.2, b.hhea.2),
+            ),
+            typo: (
+                i(a.typo.0, b.typo.0),
+                i(a.typo.1, b.typo.1),
+                i(a.typo.2, b.typo.2),
+            ),
+            win: (u(a.win.0, b.win.0), u(a.win.1, b.win.1)),
+            weight: u(a.weight, b.weight).clamp(1, 1000),
+            fs_type: strictest_fs_type(a.fs_type, b.fs_type),
+            x_height: i(a.x_height, b.x_height),
+            cap_height: i(a.cap_height, b.cap_height),
+            vertical: match (a.vertical, b.vertical) {
+                (Some(x), Some(y)) => Some((i(x.0, y.0), i(x.1, y.1), i(x.2, y.2))),
+                (x, y) => x.or(y),
+            },
+            ..a
+        }
+    }
+}
+
+fn empty_interpolator() -> Interpolator {
+    Interpolator::new(&[], &[], &[]).expect("an empty mesh is always valid")
+}
+
+/// The more restrictive of two OS/2 embedding permissions (restricted > preview & print >
+/// editable > installable), with the no-subsetting and bitmap-only bits of either.
+fn strictest_fs_type(a: u16, b: u16) -> u16 {
+    let level = |v: u16| {
+        if v & 0x2 != 0 {
+            3
+        } else if v & 0x4 != 0 {
+            2
+        } else if v & 0x8 != 0 {
+            1
+        } else {
+            0
+        }
+    };
+    let bits = [0u16, 0x8, 0x4, 0x2][level(a).max(level(b))];
+    bits | ((a | b) & 0x0300)
+}
+
+/// One output glyph of a charset: the character written, and the character read from each font
+/// (they differ only for the GB2312 cells two code points share).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Slot {
+    pub out: char,
+    pub source: Option<char>,
+    pub target: Option<char>,
+}
+
+/// The charset's characters that either font has.
+pub fn slots(charset: &Charset, source: &Font, target: &Font) -> (Vec<Slot>, usize) {
+    let mut out = Vec::new();
+    let mut missing = 0;
+    for e in &charset.entries {
+        let s = e.resolve(|c| source.has_char(c));
+        let t = e.resolve(|c| target.has_char(c));
+        match s.or(t) {
+            Some(c) => out.push(Slot {
+                out: c,
+                source: s,
+                target: t,
+            }),
+            None => missing += 1,
+        }
+    }
+    (out, missing)
+}
+
+/// Morphed fonts at several t from one correspondence pass, with the report.
+pub struct MorphOutput {
+    /// Font bytes, one per t.
+    pub fonts: Vec<Vec<u8>>,
+    pub report: MorphReport,
+}
+
+/// Morphs the charset's glyphs of two fonts at every t of `ts` (each in 0..=1).
+pub fn morph_fonts(
+    source: &Font,
+    target: &Font,
+    ts: &[f64],
+    opts: &MorphOptions,
+) -> Result<MorphOutput> {
+    let start = Instant::now();
+    for &t in ts {
+        check_t(t)?;
+    }
+    let morph = Morph::new(source, target)?;
+    let (slots, missing) = slots(&opts.charset, source, target);
+    if slots.is_empty() {
+        return Err(Error::NoGlyphs {
+            path: source.file.spec.path.clone(),
+        });
+    }
+    let bar = progress_bar(opts.progress, slots.len() as u64);
+    let work = || {
+        slots
+            .par_iter()
+            .map(|s| {
+                let r = morph.glyph(s.out, s.source, s.target, ts);
+                bar.inc(1);
+                r
+            })
+            .collect::<Vec<_>>()
+    };
+    let results = match opts.jobs {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Argument(format!("cannot start {n} worker threads: {e}")))?
+            .install(work),
+        None => work(),
+    };
+    bar.finish_and_clear();
+    // .notdef from the source (or the target), then the charset in order.
+    let notdef = |side: &Side| {
+        side.font.glyph(0).ok().map(|g| {
+            OutGlyph {
+                path: g.path,
+                advance: g.advance,
+                vertical: g.vertical,
+            }
+            .scaled(side.scale)
+        })
+    };
+    let notdef = notdef(&morph.source)
+        .or_else(|| notdef(&morph.target))
+        .unwrap_or_default();
+    let mut cmap = Vec::new();
+    for (k, s) in slots.iter().enumerate() {
+        let gid = (k + 1) as u16;
+        let mut chars = vec![s.out];
+        chars.extend(s.source.iter().chain(&s.target).copied());
+        chars.sort();
+        chars.dedup();
+        cmap.extend(chars.into_iter().map(|c| (c, gid)));
+    }
+    cmap.sort();
+    let mut fonts = Vec::with_capacity(ts.len());
+    for (i, &t) in ts.iter().enumerate() {
+        let family = opts.family_name.clone().unwrap_or_else(|| {
+            format!("{} to {} {:.2}", source.info.family, target.info.family, t)
+        });
+        let meta = morph.meta(t, &family);
+        let mut glyphs = Vec::with_capacity(slots.len() + 1);
+        glyphs.push(notdef.clone());
+        glyphs.extend(results.iter().map(|(_, g)| g[i].clone()));
+        fonts.push(build_font(&meta, &glyphs, &cmap)?);
+    }
+    let per_glyph: Vec<GlyphReport> = results.into_iter().map(|(r, _)| r).collect();
+    let methods = Method::ALL
+        .iter()
+        .map(|&m| (m, per_glyph.iter().filter(|g| g.method == m).count()))
+        .collect();
+    let mean = |f: fn(&GlyphReport) -> Option<f64>| {
+        let v: Vec<f64> = per_glyph.iter().filter_map(f).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    };
+    let report = MorphReport {
+        source: source.file.spec.path.display().to_string(),
+        target: target.file.spec.path.display().to_string(),
+        t: ts.to_vec(),
+        glyphs: per_glyph.len(),
+        methods,
+        fold_overs: per_glyph.iter().filter(|g| g.fold_over).count(),
+        with_warnings: per_glyph.iter().filter(|g| !g.warnings.is_empty()).count(),
+        missing,
+        mean_source_iou: mean(|g| g.source_iou),
+        mean_target_iou: mean(|g| g.target_iou),
+        seconds: start.elapsed().as_secs_f64(),
+        per_glyph,
+    };
+    Ok(MorphOutput { fonts, report })
+}
+
+/// Refuses a t outside 0..=1: zimorph interpolates, it does not extrapolate.
+pub fn check_t(t: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&t) {
+        Ok(())
+    } else {
+        Err(Error::Argument(format!(
+            "t = {t} is outside 0..1; zimorph interpolates between the two fonts and does not extrapolate"
+        )))
+    }
+}
+
+fn progress_bar(show: bool, len: u64) -> indicatif::ProgressBar {
+    use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+    if !show {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::with_draw_target(Some(len), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template(
+        "{spinner} morphing [{bar:40}] {pos}/{len} glyphs, {elapsed} elapsed, ~{eta} left",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Reads both fonts, morphs them at `t` and writes `out` (and the report, if asked for)
+/// atomically: on any error nothing is written.
+pub fn run_morph(
+    source_arg: &str,
+    target_arg: &str,
+    t: f64,
+    out: &Path,
+    report_path: Option<&Path>,
+    opts: &MorphOptions,
+) -> Result<MorphReport> {
+    check_t(t)?;
+    let sf = FontFile::open(source_arg)?;
+    let tf = FontFile::open(target_arg)?;
+    let inputs: Vec<&Path> = vec![&sf.spec.path, &tf.spec.path];
+    atomic::check_output(out, &inputs)?;
+    if let Some(r) = report_path {
+        atomic::check_output(r, &inputs)?;
+        if same_path(r, out) {
+            return Err(Error::Argument(
+                "the report and the font would be the same file; give --report another path".into(),
+            ));
+        }
+    }
+    let source = Font::parse(&sf)?;
+    let target = Font::parse(&tf)?;
+    let result = morph_fonts(&source, &target, &[t], opts)?;
+    atomic::write_atomic(out, &result.fonts[0])?;
+    if let Some(r) = report_path {
+        let json = serde_json::to_vec_pretty(&result.report)
+            .map_err(|e| Error::Build(format!("report: {e}")))?;
+        atomic::write_atomic(r, &json)?;
+    }
+    Ok(result.report)
+}
+
+fn same_path(a: &Path, b: &Path) -> bool {
+    let abs = |p: &Path| -> PathBuf { std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()) };
+    abs(a) == abs(b)
+}
+
+/// IoU of two outlines in output units, for tests and benchmarks.
+pub fn outline_iou(a: &BezPath, b: &BezPath) -> f64 {
+    iou(
+        &crate::geometry::flatten(a, 0.05),
+        &crate::geometry::flatten(b, 0.05),
+    )
+}
