@@ -315,3 +315,174 @@ pub fn cpd(
         yn.len()
     ))
 }
+
+/// Peak resident memory of this process so far, in MB (Linux; `None` elsewhere).
+pub fn peak_rss_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
+}
+
+/// A whole-charset morph of a font pair, from one correspondence pass written at t = 0, ½
+/// and 1: per-stage times, peak memory, methods, fold-overs, warnings, endpoint fidelity (the
+/// t = 0 font against the source and the t = 1 font against the target, exact IoU) and the size
+/// of the t = ½ font against the inputs' own subsets of the charset.
+pub fn morph(
+    source_arg: &str,
+    target_arg: &str,
+    charset: &crate::charset::Charset,
+    jobs: Option<usize>,
+) -> Result<String> {
+    use crate::charset::Class;
+    use crate::compare::compare_fonts;
+    use crate::convert::{convert_font, ConvertOptions};
+    use crate::morph::{morph_fonts, Method, MorphOptions, STAGES};
+    let (sf, tf) = (FontFile::open(source_arg)?, FontFile::open(target_arg)?);
+    let (source, target) = (Font::parse(&sf)?, Font::parse(&tf)?);
+    let opts = MorphOptions {
+        charset: charset.clone(),
+        family_name: None,
+        jobs,
+        progress: false,
+    };
+    let t0 = Instant::now();
+    let result = morph_fonts(&source, &target, &[0.0, 0.5, 1.0], &opts)?;
+    let wall = t0.elapsed().as_secs_f64();
+    let r = &result.report;
+    let mut out = format!(
+        "morph {} -> {}: {} glyphs in {:.1} s wall (three t from one pass), peak RSS {:.0} MB\n",
+        source_arg,
+        target_arg,
+        r.glyphs,
+        wall,
+        peak_rss_mb().unwrap_or(f64::NAN)
+    );
+    out += "CPU seconds per stage:";
+    for name in STAGES {
+        out += &format!(
+            "  {name} {:.1}",
+            r.stage_seconds.get(name).copied().unwrap_or(0.0)
+        );
+    }
+    out += "\n";
+    let hanzi: Vec<_> = r
+        .per_glyph
+        .iter()
+        .filter(|g| crate::charset::is_gb2312_hanzi(g.ch))
+        .collect();
+    for m in Method::ALL {
+        let n = r.count(m);
+        let h = hanzi.iter().filter(|g| g.method == m).count();
+        out += &format!(
+            "method {:8} {n:5} glyphs ({:.2} %), of them hanzi {h} ({:.2} % of {} hanzi)\n",
+            m.name(),
+            100.0 * n as f64 / r.glyphs.max(1) as f64,
+            100.0 * h as f64 / hanzi.len().max(1) as f64,
+            hanzi.len()
+        );
+    }
+    out += &format!(
+        "fold-overs (a triangle inverted at t = 0.1 … 0.9): {} glyphs ({:.2} %)\n",
+        r.fold_overs,
+        100.0 * r.fold_overs as f64 / r.glyphs.max(1) as f64
+    );
+    let mesh = r
+        .per_glyph
+        .iter()
+        .fold(crate::mesh::MeshReport::default(), |mut a, g| {
+            a.add(&g.mesh);
+            a
+        });
+    out += &format!(
+        "mesh: {} inverted template triangles found; {} rings retriangulated, {} unmended ({} triangles left out), {} connection triangles dropped, {} flat triangles left out\n",
+        mesh.inverted, mesh.retriangulated, mesh.unmended, mesh.left_out, mesh.dropped_links, mesh.flat
+    );
+    let mut kinds: std::collections::BTreeMap<&str, usize> = Default::default();
+    for g in &r.per_glyph {
+        for w in &g.warnings {
+            *kinds.entry(w.as_str()).or_default() += 1;
+        }
+    }
+    let mut kinds: Vec<_> = kinds.into_iter().collect();
+    kinds.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+    out += &format!(
+        "glyphs with warnings: {} ({:.1} %); most common: {}\n",
+        r.with_warnings,
+        100.0 * r.with_warnings as f64 / r.glyphs.max(1) as f64,
+        kinds
+            .iter()
+            .take(5)
+            .map(|(k, n)| format!("{k} ({n})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let mut reasons: std::collections::BTreeMap<String, usize> = Default::default();
+    for g in r.per_glyph.iter().filter(|g| g.method != Method::Stroke) {
+        if let Some(why) = &g.reason {
+            let key = why.split(" (").next().unwrap_or(why).to_string();
+            *reasons.entry(key).or_default() += 1;
+        }
+    }
+    let mut reasons: Vec<_> = reasons.into_iter().collect();
+    reasons.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+    out += &format!(
+        "why not the stroke method: {}\n",
+        reasons
+            .iter()
+            .take(6)
+            .map(|(k, n)| format!("{k} ({n})"))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
+    // Endpoint fidelity.
+    for (label, input, bytes) in [
+        ("t=0 vs source", &source, &result.fonts[0]),
+        ("t=1 vs target", &target, &result.fonts[2]),
+    ] {
+        let file = FontFile {
+            spec: crate::input::FontSpec::parse("morphed.ttf")?,
+            data: bytes.clone(),
+        };
+        let written = Font::parse(&file)?;
+        let c = compare_fonts(input, &written, charset);
+        for (name, class) in [
+            ("hanzi", Some(Class::Hanzi)),
+            ("symbols", Some(Class::Symbol)),
+            ("all", None),
+        ] {
+            out += &format!(
+                "fidelity {label} {name:8} IoU mean {:.4}  p5 {:.4}  min {:.4}\n",
+                c.mean(class),
+                c.percentile(class, 5.0),
+                c.percentile(class, 0.0)
+            );
+        }
+        let worst: Vec<String> = c
+            .worst(8)
+            .iter()
+            .map(|g| format!("{} {:.3}", g.ch, g.iou))
+            .collect();
+        out += &format!("  worst: {}\n", worst.join(", "));
+    }
+    // Size against the inputs' own subsets of the charset.
+    let conv = ConvertOptions {
+        charset: charset.clone(),
+        family_name: None,
+        upem: None,
+    };
+    let (a, _) = convert_font(&source, &conv)?;
+    let (b, _) = convert_font(&target, &conv)?;
+    let mean = (a.len() + b.len()) as f64 / 2.0;
+    let mid = result.fonts[1].len() as f64;
+    let points: Vec<f64> = r.per_glyph.iter().map(|g| g.points as f64).collect();
+    out += &format!(
+        "size: t=0.5 font {:.2} MB; inputs' subsets {:.2} and {:.2} MB; ratio to their mean {:.2}; points per glyph at t=0 mean {:.1}\n",
+        mid / 1048576.0,
+        a.len() as f64 / 1048576.0,
+        b.len() as f64 / 1048576.0,
+        mid / mean,
+        points.iter().sum::<f64>() / points.len().max(1) as f64
+    );
+    Ok(out)
+}

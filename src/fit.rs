@@ -14,7 +14,7 @@
 //! quadratics directly is the small piece no crate provides.
 
 use crate::geometry::resample_open;
-use kurbo::{BezPath, Line, ParamCurveNearest, Point, QuadBez, Vec2};
+use kurbo::{BezPath, Line, ParamCurveNearest, Point, Vec2};
 
 /// A vertex where the boundary turns by more than this is a corner.
 pub const CORNER_DEG: f64 = 40.0;
@@ -111,17 +111,35 @@ fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>
         }
         (den > 1e-12).then(|| (num / den).to_point())
     };
-    let mut p1 = solve(&u)?;
-    let q = QuadBez::new(p0, p1, p2);
-    for (k, &p) in span.iter().enumerate().take(span.len() - 1).skip(1) {
-        u[k] = q.nearest(p, 1e-9).t;
+    let p1 = solve(&u)?;
+    let last = span.len() - 1;
+    for k in 1..last {
+        u[k] = closest(p0, p1, p2, span[k], u[k]).0;
     }
-    p1 = solve(&u)?;
-    let q = QuadBez::new(p0, p1, p2);
-    s[i + 1..j]
-        .iter()
-        .all(|&p| q.nearest(p, 1e-9).distance_sq <= a2)
+    let p1 = solve(&u)?;
+    (1..last)
+        .all(|k| closest(p0, p1, p2, span[k], u[k]).1 <= a2)
         .then_some(Some(p1))
+}
+
+/// Parameter and squared distance of the point of quadratic (p0, p1, p2) nearest to `p`,
+/// by Newton steps from `t` (samples come in order along the curve, so their chord-length
+/// parameters start each search close). Any point of the curve bounds the true distance from
+/// above, so an accuracy check made with it errs on the safe side.
+fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) {
+    let (a, b, c) = (p0.to_vec2(), p1.to_vec2(), p2.to_vec2());
+    let dd = (c - b * 2.0 + a) * 2.0; // second derivative
+    let eval = |t: f64| a * ((1.0 - t) * (1.0 - t)) + b * (2.0 * t * (1.0 - t)) + c * (t * t);
+    for _ in 0..4 {
+        let r = eval(t) - p.to_vec2();
+        let d1 = (b - a) * (2.0 * (1.0 - t)) + (c - b) * (2.0 * t);
+        let den = d1.hypot2() + r.dot(dd);
+        if den.abs() < 1e-12 {
+            break;
+        }
+        t = (t - r.dot(d1) / den).clamp(0.0, 1.0);
+    }
+    (t, (eval(t) - p.to_vec2()).hypot2())
 }
 
 /// Greedy fit of samples `s` (the path is already at `s[0]`).

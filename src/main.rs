@@ -150,6 +150,19 @@ enum BenchWhat {
         #[arg(long)]
         limit: Option<usize>,
     },
+    /// Morph a whole charset of a font pair: per-stage times, memory, methods, fold-overs,
+    /// endpoint fidelity and size.
+    Morph {
+        /// Source font.
+        source: String,
+        /// Target font.
+        target: String,
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// Worker threads (default: one per core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+    },
     /// Template size, load time, union IoU against AR PL KaitiM GB; build time with --data.
     Templates {
         /// The full AR PL KaitiM GB font (gkai00mp.ttf).
@@ -258,6 +271,21 @@ fn run(cli: Cli) -> zimorph::Result<()> {
             what: BenchWhat::Decompose { font, truth, limit },
         } => {
             print!("{}", zimorph::bench::decompose(&font, truth, limit)?);
+        }
+        Command::Bench {
+            what:
+                BenchWhat::Morph {
+                    source,
+                    target,
+                    charset,
+                    jobs,
+                },
+        } => {
+            let charset = Charset::parse(&charset)?;
+            print!(
+                "{}",
+                zimorph::bench::morph(&source, &target, &charset, jobs)?
+            );
         }
         Command::Bench {
             what: BenchWhat::Templates { kaiti, data },

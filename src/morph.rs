@@ -38,7 +38,13 @@ use std::time::Instant;
 
 /// Fit accuracy of the output outlines, in font units per 1000 units per em. The writer's
 /// quadratic conversion and grid rounding add at most about half a unit more.
-pub const FIT_ACCURACY: f64 = 0.5;
+pub const FIT_ACCURACY: f64 = 1.0;
+
+/// A stroke morph is used only where the strokes reconstruct both glyphs at least this well
+/// (IoU of their union against the glyph): below it the strokes were not found, and morphing
+/// them would draw a broken glyph. Such glyphs get the generic morph or the fallback, and the
+/// report says why.
+pub const MIN_STROKE_IOU: f64 = 0.75;
 
 /// The intermediate t at which every mesh is checked for inverted triangles.
 pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
@@ -77,10 +83,10 @@ pub struct GlyphReport {
     /// Why a better method was not used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
-    /// Reconstruction IoU of the source glyph by its strokes (stroke method only).
+    /// Reconstruction IoU of the source glyph by its strokes (where it was decomposed).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub source_iou: Option<f64>,
-    /// Reconstruction IoU of the target glyph by its strokes (stroke method only).
+    /// Reconstruction IoU of the target glyph by its strokes (where it was decomposed).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_iou: Option<f64>,
     /// Inverted triangles found and what was done about them.
@@ -93,6 +99,9 @@ pub struct GlyphReport {
     /// Points of the written glyph (at the first t written).
     pub points: usize,
     pub warnings: Vec<String>,
+    /// Whether the glyph could be read from the source and from the target font.
+    #[serde(skip)]
+    pub read: (bool, bool),
     /// Seconds spent per stage: read, correspondence, mesh and ARAP set-up, fold check, outline.
     #[serde(skip)]
     pub seconds: [f64; 5],
@@ -120,10 +129,13 @@ pub struct MorphReport {
     pub with_warnings: usize,
     /// Characters of the charset neither font has.
     pub missing: usize,
-    /// Mean reconstruction IoU over the stroke-method glyphs, source and target.
+    /// Mean reconstruction IoU over the glyphs decomposed in both fonts, source and target.
     pub mean_source_iou: Option<f64>,
     pub mean_target_iou: Option<f64>,
+    /// Wall-clock seconds of the whole morph.
     pub seconds: f64,
+    /// CPU seconds per stage ([`STAGES`]), summed over glyphs and threads.
+    pub stage_seconds: std::collections::BTreeMap<&'static str, f64>,
     pub per_glyph: Vec<GlyphReport>,
 }
 
@@ -299,6 +311,7 @@ impl<'a> Morph<'a> {
             folds_at: None,
             points: 0,
             warnings: Vec::new(),
+            read: (gs.is_some(), gt.is_some()),
             seconds: [0.0; 5],
         };
         let fallback = |report: &mut GlyphReport, reason: String| {
@@ -367,6 +380,14 @@ impl<'a> Morph<'a> {
             let dt = decompose(&template, ot, &self.params);
             seconds[1] = clock.elapsed().as_secs_f64();
             match (ds, dt) {
+                (Ok(ds), Ok(dt)) if ds.iou.min(dt.iou) < MIN_STROKE_IOU => {
+                    report.source_iou = Some(ds.iou);
+                    report.target_iou = Some(dt.iou);
+                    why_not_strokes = Some(format!(
+                        "its strokes were not found (reconstruction IoU {:.3} in the source, {:.3} in the target)",
+                        ds.iou, dt.iou
+                    ));
+                }
                 (Ok(ds), Ok(dt)) => {
                     let clock = Instant::now();
                     report.source_iou = Some(ds.iou);
@@ -624,6 +645,17 @@ pub fn morph_fonts(
         None => work(),
     };
     bar.finish_and_clear();
+    // A font none of whose glyphs could be read is an error, not a morph of the other font.
+    for (side, font) in [(0, source), (1, target)] {
+        let any = results
+            .iter()
+            .any(|(r, _)| if side == 0 { r.read.0 } else { r.read.1 });
+        if !any {
+            return Err(Error::NoGlyphs {
+                path: font.file.spec.path.clone(),
+            });
+        }
+    }
     // .notdef from the source (or the target), then the charset in order.
     let notdef = |side: &Side| {
         side.font.glyph(0).ok().map(|g| {
@@ -680,6 +712,11 @@ pub fn morph_fonts(
         mean_source_iou: mean(|g| g.source_iou),
         mean_target_iou: mean(|g| g.target_iou),
         seconds: start.elapsed().as_secs_f64(),
+        stage_seconds: STAGES
+            .iter()
+            .enumerate()
+            .map(|(k, name)| (*name, per_glyph.iter().map(|g| g.seconds[k]).sum()))
+            .collect(),
         per_glyph,
     };
     Ok(MorphOutput { fonts, report })

@@ -189,26 +189,123 @@ fn vertex_normals(poly: &[Point]) -> Vec<Vec2> {
         .collect()
 }
 
-/// Distance from `p` to the boundary of a polygon, and the outward normal of the nearest edge.
-fn boundary_distance(poly: &[Point], p: Point) -> (f64, Vec2) {
-    let n = poly.len();
-    let mut best = (f64::INFINITY, Vec2::ZERO);
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        let ab = b - a;
-        let l2 = ab.hypot2();
-        let t = if l2 > 0.0 {
-            ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
+/// Squared distance from `p` to segment `ab`, and the segment's outward normal (for a
+/// counter-clockwise polygon).
+fn segment_distance(a: Point, b: Point, p: Point) -> (f64, Vec2) {
+    let ab = b - a;
+    let l2 = ab.hypot2();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = (p - a.lerp(b, t)).hypot2();
+    let l = l2.sqrt().max(1e-12);
+    (d, Vec2::new(ab.y / l, -ab.x / l))
+}
+
+/// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
+/// within a radius" queries (the cutting step asks this for every outline sample).
+struct EdgeGrid {
+    origin: Point,
+    cell: f64,
+    cols: usize,
+    rows: usize,
+    /// Per cell: (polygon, edge) pairs whose bounding box meets the cell.
+    cells: Vec<Vec<(u16, u32)>>,
+}
+
+impl EdgeGrid {
+    fn new(polys: &[Polygon], cell: f64) -> EdgeGrid {
+        let mut bounds = kurbo::Rect::new(
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for q in polys.iter().flatten() {
+            bounds = bounds.union_pt(*q);
+        }
+        if !(bounds.x0.is_finite() && bounds.x1.is_finite()) {
+            return EdgeGrid {
+                origin: Point::ZERO,
+                cell,
+                cols: 0,
+                rows: 0,
+                cells: Vec::new(),
+            };
+        }
+        let cols = (((bounds.x1 - bounds.x0) / cell).floor() as usize + 1).min(1024);
+        let rows = (((bounds.y1 - bounds.y0) / cell).floor() as usize + 1).min(1024);
+        let mut grid = EdgeGrid {
+            origin: Point::new(bounds.x0, bounds.y0),
+            cell,
+            cols,
+            rows,
+            cells: vec![Vec::new(); cols * rows],
         };
-        let d = (p - a.lerp(b, t)).hypot2();
-        if d < best.0 {
-            let l = l2.sqrt().max(1e-12);
-            best = (d, Vec2::new(ab.y / l, -ab.x / l));
+        for (s, poly) in polys.iter().enumerate() {
+            let n = poly.len();
+            for i in 0..n {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let (cx0, cy0) = grid.cell_of(Point::new(a.x.min(b.x), a.y.min(b.y)));
+                let (cx1, cy1) = grid.cell_of(Point::new(a.x.max(b.x), a.y.max(b.y)));
+                for cy in cy0..=cy1 {
+                    for cx in cx0..=cx1 {
+                        grid.cells[cy * cols + cx].push((s as u16, i as u32));
+                    }
+                }
+            }
+        }
+        grid
+    }
+
+    fn cell_of(&self, p: Point) -> (usize, usize) {
+        let cx = ((p.x - self.origin.x) / self.cell).floor().max(0.0) as usize;
+        let cy = ((p.y - self.origin.y) / self.cell).floor().max(0.0) as usize;
+        (cx.min(self.cols - 1), cy.min(self.rows - 1))
+    }
+
+    /// For every polygon, its nearest edge to `p` among those within `radius` (squared
+    /// distance, edge index, outward normal), or infinity. Ties go to the lower edge index, so
+    /// the answer is the one a full scan of each polygon would give.
+    fn nearest_per_stroke(
+        &self,
+        polys: &[Polygon],
+        p: Point,
+        radius: f64,
+        out: &mut [(f64, u32, Vec2)],
+    ) {
+        out.fill((f64::INFINITY, 0, Vec2::ZERO));
+        if self.cols == 0 {
+            return;
+        }
+        let lo = Point::new(p.x - radius, p.y - radius);
+        let hi = Point::new(p.x + radius, p.y + radius);
+        if hi.x < self.origin.x
+            || hi.y < self.origin.y
+            || lo.x > self.origin.x + self.cols as f64 * self.cell
+            || lo.y > self.origin.y + self.rows as f64 * self.cell
+        {
+            return;
+        }
+        let (cx0, cy0) = self.cell_of(lo);
+        let (cx1, cy1) = self.cell_of(hi);
+        for cy in cy0..=cy1 {
+            for cx in cx0..=cx1 {
+                for &(s, i) in &self.cells[cy * self.cols + cx] {
+                    let poly = &polys[s as usize];
+                    let n = poly.len();
+                    let (d, nrm) =
+                        segment_distance(poly[i as usize], poly[(i as usize + 1) % n], p);
+                    let best = &mut out[s as usize];
+                    if d < best.0 || (d == best.0 && i < best.1) {
+                        *best = (d, i, nrm);
+                    }
+                }
+            }
         }
     }
-    (best.0.sqrt(), best.1)
 }
 
 /// The polygon with every vertex that lies outside the glyph moved to the nearest outline sample.
@@ -558,32 +655,17 @@ pub fn decompose(
     // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
     //    the same way.
     let samples = Samples::new(outline);
-    let boxes: Vec<kurbo::Rect> = carried
-        .iter()
-        .map(|p| {
-            let r = p.iter().fold(
-                kurbo::Rect::new(
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                ),
-                |r, q| kurbo::Rect::new(r.x0.min(q.x), r.y0.min(q.y), r.x1.max(q.x), r.y1.max(q.y)),
-            );
-            r.inflate(SNAP_DISTANCE, SNAP_DISTANCE)
-        })
-        .collect();
+    let edges = EdgeGrid::new(&carried, 16.0);
+    let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
     let labels: Vec<Option<u16>> = samples
         .pts
         .iter()
         .zip(&samples.normal)
         .map(|(p, nrm)| {
+            edges.nearest_per_stroke(&carried, *p, SNAP_DISTANCE, &mut nearest);
             let mut best: Option<(f64, u16)> = None;
-            for (s, poly) in carried.iter().enumerate() {
-                if !boxes[s].contains(*p) {
-                    continue;
-                }
-                let (d, n2) = boundary_distance(poly, *p);
+            for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
+                let d = d2.sqrt();
                 let agree = nrm.dot(n2);
                 if agree < 0.3 || d > SNAP_DISTANCE {
                     continue;

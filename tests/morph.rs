@@ -1,0 +1,313 @@
+//! `zimorph morph`: the written font is valid and covers both inputs, its ends reproduce the two
+//! fonts, the report accounts for every glyph, the output does not depend on the thread count,
+//! and bad arguments or fonts give a clear error and no file.
+
+mod common;
+use common::*;
+use std::collections::BTreeSet;
+use std::path::PathBuf;
+use zimorph::charset::{Charset, Class};
+use zimorph::compare::compare_fonts;
+use zimorph::input::{Font, FontFile, FontSpec};
+use zimorph::morph::{morph_fonts, Method, MorphOptions, MIN_STROKE_IOU};
+
+fn options(charset: Charset) -> MorphOptions {
+    MorphOptions {
+        charset,
+        family_name: None,
+        jobs: None,
+        progress: false,
+    }
+}
+
+fn parse_bytes(bytes: Vec<u8>) -> FontFile {
+    FontFile {
+        spec: FontSpec {
+            path: PathBuf::from("morphed.ttf"),
+            index: 0,
+        },
+        data: bytes,
+    }
+}
+
+fn code_points(v: &serde_json::Value, key: &str) -> BTreeSet<u64> {
+    v[key]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_u64().unwrap())
+        .collect()
+}
+
+#[test]
+fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
+    let dir = scratch("morph-valid");
+    for (a, b) in [(KAI, HEI), (SONG, FANDOL)] {
+        let out = dir.join(format!("{a}-{b}.ttf"));
+        let report = dir.join(format!("{a}-{b}.json"));
+        let run = zimorph(&[
+            "morph",
+            font_path(a).to_str().unwrap(),
+            font_path(b).to_str().unwrap(),
+            "-t",
+            "0.5",
+            "-o",
+            out.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+        ]);
+        assert!(
+            run.status.success(),
+            "{a} -> {b}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let summary = String::from_utf8_lossy(&run.stderr);
+        assert!(
+            summary.contains("stroke") && summary.contains("fold-overs"),
+            "{summary}"
+        );
+        let verdict = assert_font_valid(&out);
+
+        // Every GB2312 code point of either input maps to a glyph, non-empty unless both inputs
+        // leave it blank.
+        let cmap = code_points(&verdict, "cmap");
+        let empty = code_points(&verdict, "empty_mapped");
+        let (fa, fb) = (
+            FontFile::open(font_path(a).to_str().unwrap()).unwrap(),
+            FontFile::open(font_path(b).to_str().unwrap()).unwrap(),
+        );
+        let (fa, fb) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+        let blank = |f: &Font, c: char| {
+            f.glyph_for_char(c)
+                .is_none_or(|g| g.map(|g| g.path.elements().is_empty()).unwrap_or(true))
+        };
+        let mut covered = 0;
+        for entry in Charset::gb2312().entries {
+            for c in entry.candidates() {
+                if fa.has_char(c) || fb.has_char(c) {
+                    assert!(
+                        cmap.contains(&(c as u64)),
+                        "{a} -> {b}: U+{:04X} unmapped",
+                        c as u32
+                    );
+                    if !(blank(&fa, c) && blank(&fb, c)) {
+                        assert!(!empty.contains(&(c as u64)), "{a} -> {b}: {c} is empty");
+                    }
+                    covered += 1;
+                }
+            }
+        }
+        assert!(covered > 400, "{covered}");
+
+        // The report accounts for every glyph, names every fallback and says why.
+        let r: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        let glyphs = r["per_glyph"].as_array().unwrap();
+        assert_eq!(glyphs.len() as u64, r["glyphs"].as_u64().unwrap());
+        let total: u64 = r["methods"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_u64().unwrap())
+            .sum();
+        assert_eq!(total, glyphs.len() as u64);
+        let mut hanzi = 0;
+        let mut by_strokes = 0;
+        for g in glyphs {
+            let ch = g["ch"].as_str().unwrap().chars().next().unwrap();
+            match g["method"].as_str().unwrap() {
+                "stroke" => {
+                    for side in ["source_iou", "target_iou"] {
+                        assert!(g[side].as_f64().unwrap() >= MIN_STROKE_IOU, "{g}");
+                    }
+                    by_strokes += 1;
+                }
+                "generic" => {}
+                "fallback" => assert!(g["reason"].is_string(), "fallback without a reason: {g}"),
+                other => panic!("unknown method {other}"),
+            }
+            if zimorph::charset::is_gb2312_hanzi(ch) {
+                hanzi += 1;
+            }
+            assert!(g["points"].as_u64().unwrap() > 0 || ch == '\u{3000}', "{g}");
+        }
+        // Measured on these subsets: 97 % (Kaiti → Hei) and 90 % (Song → Fandol) of the hanzi.
+        assert!(
+            by_strokes as f64 >= 0.85 * hanzi as f64,
+            "{a} -> {b}: only {by_strokes} of {hanzi} hanzi morphed by strokes"
+        );
+    }
+}
+
+#[test]
+fn t0_and_t1_reproduce_source_and_target() {
+    let (fa, fb) = (
+        FontFile::open(font_path(KAI).to_str().unwrap()).unwrap(),
+        FontFile::open(font_path(HEI).to_str().unwrap()).unwrap(),
+    );
+    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+    let charset = Charset::gb2312();
+    let out = morph_fonts(&source, &target, &[0.0, 1.0], &options(charset.clone())).unwrap();
+    let stroke: BTreeSet<char> = out
+        .report
+        .per_glyph
+        .iter()
+        .filter(|g| g.method == Method::Stroke)
+        .map(|g| g.ch)
+        .collect();
+    for (k, input, mean_floor, p5_floor) in [
+        // Measured: Kaiti (the templates' own style) 0.965 / 0.950, WenQuanYi 0.932 / 0.802.
+        (0, &source, 0.955, 0.94),
+        (1, &target, 0.92, 0.78),
+    ] {
+        let file = parse_bytes(out.fonts[k].clone());
+        let written = Font::parse(&file).unwrap();
+        let c = compare_fonts(input, &written, &charset);
+        // Over the glyphs morphed by strokes only: a fallback reproduces its endpoint exactly.
+        let ious: Vec<f64> = c
+            .glyphs
+            .iter()
+            .filter(|g| stroke.contains(&g.ch))
+            .map(|g| g.iou)
+            .collect();
+        let mean = ious.iter().sum::<f64>() / ious.len() as f64;
+        let p5 = zimorph::compare::percentile(&ious, 5.0);
+        assert!(
+            mean >= mean_floor && p5 >= p5_floor,
+            "t={k}: stroke glyphs IoU mean {mean:.4} p5 {p5:.4}"
+        );
+        assert!(
+            c.mean(Some(Class::Symbol)) >= 0.985,
+            "t={k}: symbols {}",
+            c.mean(Some(Class::Symbol))
+        );
+        // Advances are the endpoint's.
+        for g in &c.glyphs {
+            let Some(Ok(a)) = input.glyph_for_char(g.ch) else {
+                continue;
+            };
+            let a = a.advance;
+            let b = written.glyph_for_char(g.ch).unwrap().unwrap().advance;
+            let scale = written.info.upem as f64 / input.info.upem as f64;
+            assert!(
+                (a as f64 * scale - b as f64).abs() <= 0.5,
+                "t={k}: advance of {}",
+                g.ch
+            );
+        }
+    }
+}
+
+#[test]
+fn the_output_does_not_depend_on_the_thread_count() {
+    let dir = scratch("morph-jobs");
+    let chars: String = test_chars().chars().step_by(7).collect();
+    let charset = format!("chars:{chars}");
+    let mut outputs = Vec::new();
+    for jobs in ["1", "2", "3"] {
+        let out = dir.join(format!("j{jobs}.ttf"));
+        let run = zimorph(&[
+            "morph",
+            font_path(SONG).to_str().unwrap(),
+            font_path(HEI).to_str().unwrap(),
+            "-t",
+            "0.3",
+            "-o",
+            out.to_str().unwrap(),
+            "--charset",
+            &charset,
+            "--jobs",
+            jobs,
+            "-q",
+        ]);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        outputs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outputs[0].len() > 1000);
+    assert!(
+        outputs.iter().all(|o| *o == outputs[0]),
+        "outputs differ between --jobs values"
+    );
+}
+
+#[test]
+fn t_outside_0_to_1_and_bad_fonts_are_refused_and_nothing_is_written() {
+    let dir = scratch("morph-refuse");
+    let out = dir.join("out.ttf");
+    let report = dir.join("out.json");
+    let (a, b) = (font_path(KAI), font_path(HEI));
+    for t in ["1.5", "-0.1", "nan"] {
+        let run = zimorph(&[
+            "morph",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-t",
+            t,
+            "-o",
+            out.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
+        ]);
+        assert!(!run.status.success(), "t={t} accepted");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains("outside 0..1"), "t={t}: {err}");
+        assert!(
+            !out.exists() && !report.exists(),
+            "t={t}: something was written"
+        );
+    }
+    // A truncated font: one line naming the file, no output.
+    let bad = dir.join("truncated.ttf");
+    let data = std::fs::read(&a).unwrap();
+    std::fs::write(&bad, &data[..data.len() / 3]).unwrap();
+    let run = zimorph(&[
+        "morph",
+        bad.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-t",
+        "0.5",
+        "-o",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("truncated.ttf"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists() && !report.exists());
+    // Intact table directory, garbage tables: refused too, not morphed from the other font.
+    let mut garbage = data.clone();
+    for (i, b) in garbage.iter_mut().enumerate().skip(12 + 16 * 20) {
+        *b = (i * 7919 % 251) as u8;
+    }
+    std::fs::write(&bad, &garbage).unwrap();
+    let run = zimorph(&[
+        "morph",
+        b.to_str().unwrap(),
+        bad.to_str().unwrap(),
+        "-t",
+        "0.5",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("truncated.ttf"));
+    assert!(!out.exists());
+    // Writing over an input is refused.
+    let run = zimorph(&[
+        "morph",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-t",
+        "0.5",
+        "-o",
+        b.to_str().unwrap(),
+    ]);
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("input font"));
+}
