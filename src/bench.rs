@@ -458,6 +458,25 @@ pub fn morph(
                 c.percentile(class, 0.0)
             );
         }
+        // The same over the hanzi morphed by strokes only (a fallback reproduces its endpoint).
+        let stroke: std::collections::BTreeSet<char> = r
+            .per_glyph
+            .iter()
+            .filter(|g| g.method == Method::Stroke)
+            .map(|g| g.ch)
+            .collect();
+        let v: Vec<f64> = c
+            .glyphs
+            .iter()
+            .filter(|g| stroke.contains(&g.ch))
+            .map(|g| g.iou)
+            .collect();
+        out += &format!(
+            "fidelity {label} stroke-method glyphs only: IoU mean {:.4}  p5 {:.4}  (n={})\n",
+            v.iter().sum::<f64>() / v.len().max(1) as f64,
+            crate::compare::percentile(&v, 5.0),
+            v.len()
+        );
         let worst: Vec<String> = c
             .worst(8)
             .iter()

@@ -141,8 +141,12 @@ impl CpdStats {
 /// degree-6 Taylor polynomial of 2^f on [−½, ½]. The E-step spends most of its time in exp.
 #[inline]
 pub fn fast_exp(x: f64) -> f64 {
+    // Round to the nearest integer by adding and removing 1.5·2⁵², which leaves the integer in
+    // the low mantissa bits: no call to libm's round.
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
     let t = x * std::f64::consts::LOG2_E;
-    let i = t.round();
+    let r = t + MAGIC;
+    let i = r - MAGIC;
     let f = t - i;
     // 2^f on [−½, ½].
     let p = 1.0
@@ -151,7 +155,8 @@ pub fn fast_exp(x: f64) -> f64 {
                 + f * (0.055_504_108_664_821_58
                     + f * (0.009_618_129_107_628_477
                         + f * (0.001_333_355_814_642_844 + f * 0.000_154_035_303_933_816_1)))));
-    f64::from_bits(((i as i64 + 1023) as u64) << 52) * p
+    let n = (r.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    f64::from_bits((n.wrapping_add(1023) as u64) << 52) * p
 }
 
 /// Responsibilities (E-step), dense: P is M×N row-major (row m: the posterior of centroid m for

@@ -186,8 +186,14 @@ fn valid_in(a: &[Point], b: &[Point], t: &[u32; 3]) -> bool {
 /// The template's mesh applied to a glyph's strokes in two fonts: the stroke triangulations
 /// (mended where invalid) and the connection triangles (dropped where invalid).
 ///
-/// `source[i]` and `target[i]` must have the vertex count of template stroke `i`.
-pub fn stroke_mesh(template: &Template, source: &[Polygon], target: &[Polygon]) -> Mesh {
+/// `source[i]` and `target[i]` must have the vertex count of template stroke `i`. Without
+/// `links` the strokes stay separate pieces (each then moves with its own centroid).
+pub fn stroke_mesh(
+    template: &Template,
+    source: &[Polygon],
+    target: &[Polygon],
+    links: bool,
+) -> Mesh {
     let mut mesh = Mesh::default();
     let mut local: Vec<[u32; 3]> = Vec::new();
     for (s, st) in template.strokes.iter().enumerate() {
@@ -198,6 +204,9 @@ pub fn stroke_mesh(template: &Template, source: &[Polygon], target: &[Polygon]) 
                 .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]),
         );
         mesh.push_ring(&source[s], &target[s], Some(&local));
+    }
+    if !links {
+        return mesh;
     }
     let off = template.vertex_offsets();
     let g = |v: crate::template::VertexRef| (off[v.stroke as usize] + v.index as usize) as u32;

@@ -336,13 +336,12 @@ impl<'a> Morph<'a> {
         // Fold-over check over the intermediate t.
         let clock = Instant::now();
         if let Shape::Mesh { mesh, arap } = &shape {
-            report.folds_at = FOLD_CHECK
-                .iter()
-                .copied()
-                .find(|&t| !inverted(&mesh.source, &arap.at(t), &mesh.tris).is_empty());
+            if report.method != Method::Stroke {
+                report.folds_at = first_fold(mesh, arap);
+            }
             report.fold_over = report.folds_at.is_some();
         }
-        seconds[3] = clock.elapsed().as_secs_f64();
+        seconds[3] += clock.elapsed().as_secs_f64();
         report.warnings.extend(warnings);
         report.seconds = seconds;
         Prepared {
@@ -401,11 +400,34 @@ impl<'a> Morph<'a> {
                         w.dedup();
                         report.warnings.extend(w);
                     }
-                    let mesh = stroke_mesh(&template, &ds.strokes, &dt.strokes);
-                    let arap = Interpolator::new(&mesh.source, &mesh.target, &mesh.tris);
+                    let build = |links: bool| {
+                        let mesh = stroke_mesh(&template, &ds.strokes, &dt.strokes, links);
+                        Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
+                            .map(|arap| (mesh, arap))
+                    };
+                    let built = build(true);
                     seconds[2] = clock.elapsed().as_secs_f64();
-                    match arap {
-                        Ok(arap) => {
+                    match built {
+                        Ok((mut mesh, mut arap)) => {
+                            // Connection triangles only glue strokes together; where the
+                            // glued mesh folds over, the strokes are interpolated apart.
+                            let clock = Instant::now();
+                            report.folds_at = first_fold(&mesh, &arap);
+                            if report.folds_at.is_some()
+                                && mesh.report.dropped_links < template.connections.len()
+                            {
+                                if let Ok((m, a)) = build(false) {
+                                    if first_fold(&m, &a).is_none() {
+                                        report.warnings.push(
+                                            "connection triangles left out to avoid a fold-over"
+                                                .into(),
+                                        );
+                                        report.folds_at = None;
+                                        (mesh, arap) = (m, a);
+                                    }
+                                }
+                            }
+                            seconds[3] += clock.elapsed().as_secs_f64();
                             report.method = Method::Stroke;
                             report.mesh = mesh.report;
                             return Ok((mesh, arap));
@@ -548,6 +570,14 @@ impl<'a> Morph<'a> {
             ..a
         }
     }
+}
+
+/// The first t of [`FOLD_CHECK`] at which a triangle of the mesh is inverted.
+fn first_fold(mesh: &Mesh, arap: &Interpolator) -> Option<f64> {
+    FOLD_CHECK
+        .iter()
+        .copied()
+        .find(|&t| !inverted(&mesh.source, &arap.at(t), &mesh.tris).is_empty())
 }
 
 fn empty_interpolator() -> Interpolator {
