@@ -23,7 +23,7 @@ use crate::template_build::is_simple;
 use kurbo::{Point, Vec2};
 
 /// Outline sample spacing for cutting and snapping.
-const SAMPLE_STEP: f64 = 2.0;
+const SAMPLE_STEP: f64 = 3.0;
 /// At most this many points of each set go into the character-level registration.
 const MAX_SKELETON_POINTS: usize = 220;
 const MAX_MEDIAN_POINTS: usize = 110;
