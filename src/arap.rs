@@ -116,32 +116,43 @@ impl Interpolator {
             angle.push(theta);
             stretch.push(s);
         }
-        // Consistent angles: walk the triangles across shared edges.
-        let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
+        // Consistent angles: walk the triangles across shared edges. Edges are found by
+        // sorting (edge, triangle) pairs, so that triangles sharing an edge are neighbours.
+        let mut edge_tris: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * tris.len());
         for (i, t) in tris.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                by_edge.entry((a.min(b), a.max(b))).or_default().push(i);
+                edge_tris.push(((a.min(b), a.max(b)), i as u32));
+            }
+        }
+        edge_tris.sort_unstable();
+        // Per triangle, the triangles across each of its edges.
+        let mut across: Vec<Vec<u32>> = vec![Vec::new(); tris.len()];
+        for run in edge_tris.chunk_by(|x, y| x.0 == y.0) {
+            for &(_, i) in run {
+                for &(_, j) in run {
+                    if i != j {
+                        across[i as usize].push(j);
+                    }
+                }
             }
         }
         let mut seen = vec![false; tris.len()];
+        let mut stack = Vec::new();
         for start in 0..tris.len() {
             if seen[start] {
                 continue;
             }
             seen[start] = true;
-            let mut stack = vec![start];
+            stack.push(start);
             while let Some(i) = stack.pop() {
-                let t = tris[i];
-                for k in 0..3 {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    for &j in &by_edge[&(a.min(b), a.max(b))] {
-                        if !seen[j] {
-                            seen[j] = true;
-                            let turn = std::f64::consts::TAU;
-                            angle[j] += turn * ((angle[i] - angle[j]) / turn).round();
-                            stack.push(j);
-                        }
+                for &j in &across[i] {
+                    let j = j as usize;
+                    if !seen[j] {
+                        seen[j] = true;
+                        let turn = std::f64::consts::TAU;
+                        angle[j] += turn * ((angle[i] - angle[j]) / turn).round();
+                        stack.push(j);
                     }
                 }
             }
