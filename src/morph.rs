@@ -214,7 +214,7 @@ pub struct Morph<'a> {
 enum Shape {
     Mesh {
         mesh: Mesh,
-        arap: Interpolator,
+        arap: Box<Interpolator>,
     },
     /// Fallback: the endpoint outlines in the template box (either may be missing).
     Endpoints(Option<BezPath>, Option<BezPath>),
@@ -328,7 +328,10 @@ impl<'a> Morph<'a> {
                 let ot = Outline::from_path(&t.path, self.target.placement.to_box);
                 seconds[0] = clock.elapsed().as_secs_f64();
                 match self.mesh(out_ch, &os, &ot, &mut report, &mut seconds) {
-                    Ok((mesh, arap)) => Shape::Mesh { mesh, arap },
+                    Ok((mesh, arap)) => Shape::Mesh {
+                        mesh,
+                        arap: Box::new(arap),
+                    },
                     Err(reason) => fallback(&mut report, reason),
                 }
             }
