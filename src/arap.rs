@@ -105,8 +105,7 @@ impl Interpolator {
             let inv = e.try_inverse().ok_or(ArapError::Degenerate(i))?;
             let a = edges(target, t) * inv; // eq. 1
                                             // det A = det F / det E: negative exactly when the triangle flips.
-                                            // A target triangle may be flat (det A = 0, up to rounding); it must not flip.
-            if a.determinant() < -1e-9 {
+            if a.determinant() <= 0.0 {
                 return Err(ArapError::Inverted(i));
             }
             let (theta, s) = polar(&a); // eq. 2

@@ -20,6 +20,25 @@ fn same_file(a: &Path, b: &Path) -> bool {
     }
 }
 
+/// Checks, before any heavy work, that each of `outs` can be written, is none of `inputs`, and
+/// names a different file from the other outputs (they need not exist yet).
+pub fn check_outputs(outs: &[&Path], inputs: &[&Path]) -> Result<()> {
+    let abs = |p: &Path| std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    for (k, out) in outs.iter().enumerate() {
+        check_output(out, inputs)?;
+        if outs[..k]
+            .iter()
+            .any(|o| abs(o) == abs(out) || same_file(o, out))
+        {
+            return Err(Error::Output {
+                path: out.to_path_buf(),
+                reason: "two outputs would be the same file; give each its own path".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Checks, before any heavy work, that `out` can be written and is none of `inputs`.
 pub fn check_output(out: &Path, inputs: &[&Path]) -> Result<()> {
     let bad = |reason: String| Error::Output {

@@ -33,11 +33,7 @@ pub struct ConvertSummary {
 /// Converts the charset's characters of `font` into TrueType font bytes.
 pub fn convert_font(font: &Font, opts: &ConvertOptions) -> Result<(Vec<u8>, ConvertSummary)> {
     let mut summary = ConvertSummary::default();
-    let notdef = font.glyph(0).map(|g| OutGlyph {
-        path: g.path,
-        advance: g.advance,
-        vertical: g.vertical,
-    });
+    let notdef = font.glyph(0).map(OutGlyph::from);
     let mut glyphs = vec![notdef.unwrap_or_default()];
     let mut cmap = Vec::new();
     for entry in &opts.charset.entries {
@@ -48,11 +44,7 @@ pub fn convert_font(font: &Font, opts: &ConvertOptions) -> Result<(Vec<u8>, Conv
         match font.glyph_for_char(ch) {
             Some(Ok(g)) => {
                 cmap.push((ch, glyphs.len() as u16));
-                glyphs.push(OutGlyph {
-                    path: g.path,
-                    advance: g.advance,
-                    vertical: g.vertical,
-                });
+                glyphs.push(OutGlyph::from(g));
                 summary.written += 1;
             }
             Some(Err(e)) => summary.failed.push((ch, e.to_string())),

@@ -13,7 +13,7 @@
 //! glyphs being morphed); its optimising variant is too slow for thousands of glyphs. Fitting
 //! quadratics directly is the small piece no crate provides.
 
-use crate::geometry::resample_open;
+use crate::geometry::{corners, resample_open};
 use kurbo::{BezPath, Line, ParamCurveNearest, Point, Vec2};
 
 /// A vertex where the boundary turns by more than this is a corner.
@@ -46,14 +46,7 @@ pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
     if n < 3 {
         return;
     }
-    let cos_corner = CORNER_DEG.to_radians().cos();
-    let corners: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let d0 = (pts[i] - pts[(i + n - 1) % n]).normalize();
-            let d1 = (pts[(i + 1) % n] - pts[i]).normalize();
-            d0.dot(d1) < cos_corner
-        })
-        .collect();
+    let corners = corners(&pts, CORNER_DEG);
     let step = SAMPLE_STEP * accuracy;
     if corners.is_empty() {
         // One smooth closed run, from its first point round to it again.

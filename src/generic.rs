@@ -9,7 +9,7 @@
 //! the contour counts differ (or orientations do not pair up) there is no matching, and the
 //! caller falls back to the nearer endpoint glyph.
 
-use crate::geometry::{signed_area, Polygon};
+use crate::geometry::{corners, resample_open_n, signed_area, Polygon};
 use crate::mesh::Mesh;
 use kurbo::{Point, Vec2};
 
@@ -45,7 +45,9 @@ pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<Mesh, Gene
     for (i, j) in pairs {
         let (a, b) = (&source[i], &target[j]);
         let len = perimeter(a).max(perimeter(b));
-        let corners = corner_count(a).max(corner_count(b));
+        let corners = corners(a, CORNER_DEG)
+            .len()
+            .max(corners(b, CORNER_DEG).len());
         let n = ((len / STEP).round() as usize)
             .max(corners * 2)
             .clamp(MIN_POINTS, MAX_POINTS);
@@ -100,22 +102,11 @@ fn match_contours(
     Ok(pairs)
 }
 
-fn is_corner(p: &[Point], i: usize) -> bool {
-    let n = p.len();
-    let d0 = (p[i] - p[(i + n - 1) % n]).normalize();
-    let d1 = (p[(i + 1) % n] - p[i]).normalize();
-    d0.dot(d1) < CORNER_DEG.to_radians().cos()
-}
-
-fn corner_count(p: &[Point]) -> usize {
-    (0..p.len()).filter(|&i| is_corner(p, i)).count()
-}
-
 /// `n` points along a closed ring: its corners (up to `n`), and the others spread over the
 /// runs between corners in proportion to their length.
 fn resample_keeping_corners(ring: &[Point], n: usize) -> Vec<Point> {
     let m = ring.len();
-    let mut corners: Vec<usize> = (0..m).filter(|&i| is_corner(ring, i)).collect();
+    let mut corners = corners(ring, CORNER_DEG);
     if corners.is_empty() {
         corners.push(0);
     }
@@ -153,19 +144,9 @@ fn resample_keeping_corners(ring: &[Point], n: usize) -> Vec<Point> {
         left -= 1;
     }
     let mut out = Vec::with_capacity(n);
-    for (r, run) in runs.iter().enumerate() {
-        out.push(run[0]);
-        let c = counts[r];
-        let mut s = vec![0.0];
-        for w in run.windows(2) {
-            s.push(s[s.len() - 1] + (w[1] - w[0]).hypot());
-        }
-        for q in 1..=c {
-            let at = lengths[r] * q as f64 / (c + 1) as f64;
-            let i = s.partition_point(|&v| v <= at).clamp(1, run.len() - 1) - 1;
-            let seg = s[i + 1] - s[i];
-            out.push(run[i].lerp(run[i + 1], if seg > 0.0 { (at - s[i]) / seg } else { 0.0 }));
-        }
+    for (run, &c) in runs.iter().zip(&counts) {
+        // The run's first point (a corner) and c more spread evenly, its end left to the next.
+        out.extend_from_slice(&resample_open_n(run, c + 1)[..=c]);
     }
     out
 }

@@ -42,17 +42,37 @@ pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     out
 }
 
-/// Evenly spaced points along an open polyline (both ends kept), at most `step` apart.
-pub fn resample_open(line: &[Point], step: f64) -> Vec<Point> {
+fn arc_lengths(line: &[Point]) -> Vec<f64> {
     let mut s = vec![0.0];
     for w in line.windows(2) {
         s.push(s[s.len() - 1] + (w[1] - w[0]).hypot());
     }
+    s
+}
+
+/// Evenly spaced points along an open polyline (both ends kept), at most `step` apart.
+pub fn resample_open(line: &[Point], step: f64) -> Vec<Point> {
+    let s = arc_lengths(line);
     let total = *s.last().unwrap_or(&0.0);
     if line.len() < 2 || total <= 0.0 {
         return line.iter().take(1).chain(line.last()).copied().collect();
     }
     let m = (total / step).ceil().max(1.0) as usize;
+    points_along(line, &s, m)
+}
+
+/// `m + 1` points evenly spaced along an open polyline, both ends included (`m` ≥ 1).
+pub fn resample_open_n(line: &[Point], m: usize) -> Vec<Point> {
+    let s = arc_lengths(line);
+    if line.len() < 2 || *s.last().unwrap_or(&0.0) <= 0.0 {
+        return vec![line[0]; m + 1];
+    }
+    points_along(line, &s, m)
+}
+
+/// The points at arc lengths total·k/m, k = 0..=m, of `line` (with arc lengths `s`).
+fn points_along(line: &[Point], s: &[f64], m: usize) -> Vec<Point> {
+    let total = s[s.len() - 1];
     (0..=m)
         .map(|k| {
             let t = total * k as f64 / m as f64;
@@ -81,6 +101,20 @@ pub fn resample_closed(ring: &[Point], step: f64) -> Polygon {
                 ring[(i + 1) % n],
                 if seg > 0.0 { (t - s[i]) / seg } else { 0.0 },
             )
+        })
+        .collect()
+}
+
+/// Indices of the vertices of a closed ring where the boundary turns by more than `deg`
+/// degrees (its corners).
+pub fn corners(ring: &[Point], deg: f64) -> Vec<usize> {
+    let n = ring.len();
+    let cos = deg.to_radians().cos();
+    (0..n)
+        .filter(|&i| {
+            let d0 = (ring[i] - ring[(i + n - 1) % n]).normalize();
+            let d1 = (ring[(i + 1) % n] - ring[i]).normalize();
+            d0.dot(d1) < cos
         })
         .collect()
 }

@@ -51,7 +51,7 @@ pub fn orientation(p: &[Point], t: &[u32; 3]) -> Orientation {
 /// What the mesh check found in one glyph.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
 pub struct MeshReport {
-    /// Triangles of the template mesh that were inverted or flat in the source or the target.
+    /// Triangles of the template mesh that were inverted in the source or the target.
     pub inverted: usize,
     /// Strokes (or contours) given a new triangulation valid in both shapes.
     pub retriangulated: usize,
@@ -117,27 +117,27 @@ impl Mesh {
         self.report.inverted += given_bad.unwrap_or(0);
         let local: Vec<[u32; 3]> = match (tris, given_bad) {
             (Some(t), Some(0)) => t.to_vec(),
-            _ => match compatible_triangulation(a, b) {
-                Some(fixed) => {
+            _ => match compatible(a, b) {
+                Ok(fixed) => {
                     if tris.is_some() {
                         self.report.retriangulated += 1;
                     }
                     fixed
                 }
-                None => {
+                Err(own) => {
                     // No triangulation fits both: keep the valid triangles of the candidate
-                    // with the fewest invalid ones, so that nothing flips.
+                    // (the given one, or either polygon's own) with the fewest invalid ones,
+                    // so that nothing flips.
                     self.report.unmended += 1;
-                    let mut candidates: Vec<Vec<[u32; 3]>> =
-                        tris.iter().map(|t| t.to_vec()).collect();
-                    candidates.extend([a, b].iter().filter_map(|p| triangulate_polygon(p).ok()));
-                    let best = candidates
+                    let best = tris
+                        .map(|t| t.to_vec())
                         .into_iter()
+                        .chain(own)
                         .min_by_key(|c| bad(c))
                         .unwrap_or_default();
                     let kept: Vec<[u32; 3]> =
                         best.into_iter().filter(|t| valid_in(a, b, t)).collect();
-                    self.report.left_out += (n_tris(a.len())).saturating_sub(kept.len());
+                    self.report.left_out += a.len().saturating_sub(2).saturating_sub(kept.len());
                     kept
                 }
             },
@@ -172,10 +172,6 @@ impl Mesh {
             }
         }
     }
-}
-
-fn n_tris(n: usize) -> usize {
-    n.saturating_sub(2)
 }
 
 /// Whether triangle `t` is inverted in neither `a` nor `b`.
@@ -224,22 +220,33 @@ pub fn stroke_mesh(
 /// are allowed), or `None` when none was found. Tries the constrained Delaunay triangulation of each polygon,
 /// then ear clipping in both at once. Clockwise pairs are handled by reversing the numbering.
 pub fn compatible_triangulation(a: &[Point], b: &[Point]) -> Option<Vec<[u32; 3]>> {
+    compatible(a, b).ok()
+}
+
+/// [`compatible_triangulation`], or on failure the polygons' own triangulations that were
+/// tried (for the caller to salvage the valid part of).
+fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3]>>> {
     let n = a.len();
     if n < 3 || b.len() != n {
-        return None;
+        return Err(Vec::new());
+    }
+    let mut own = Vec::new();
+    for p in [a, b] {
+        if let Ok(tris) = triangulate_polygon(p) {
+            own.push(tris);
+        }
     }
     let (sa, sb) = (signed_area(a), signed_area(b));
     if sa * sb <= 0.0 {
-        return None; // one is the other's mirror image: no triangulation can fit both
+        return Err(own); // one is the other's mirror image: no triangulation can fit both
     }
-    for p in [a, b] {
-        if let Ok(tris) = triangulate_polygon(p) {
-            if tris.iter().all(|t| valid_in(a, b, t)) {
-                return Some(tris);
-            }
-        }
+    if let Some(k) = own
+        .iter()
+        .position(|tris| tris.iter().all(|t| valid_in(a, b, t)))
+    {
+        return Ok(own.swap_remove(k));
     }
-    ear_clip_both(a, b, sa < 0.0)
+    ear_clip_both(a, b, sa < 0.0).ok_or(own)
 }
 
 /// Ear clipping of two polygons at once: an ear is cut only where it is convex and contains

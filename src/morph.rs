@@ -23,7 +23,7 @@ use crate::charset::Charset;
 use crate::error::{Error, Result};
 use crate::fit::fit_rings;
 use crate::generic::generic_mesh;
-use crate::geometry::{iou, union};
+use crate::geometry::union;
 use crate::input::{Font, FontFile, Glyph};
 use crate::mesh::{stroke_mesh, Mesh, MeshReport};
 use crate::outline::Outline;
@@ -33,7 +33,7 @@ use crate::strokes::{decompose, DecomposeParams};
 use crate::template::Templates;
 use kurbo::{Affine, BezPath, Point};
 use rayon::prelude::*;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// Fit accuracy of the output outlines, in font units per 1000 units per em. The writer's
@@ -336,15 +336,7 @@ impl<'a> Morph<'a> {
                 }
             }
         };
-        // Fold-over check over the intermediate t.
-        let clock = Instant::now();
-        if let Shape::Mesh { mesh, arap } = &shape {
-            if report.method != Method::Stroke {
-                report.folds_at = first_fold(mesh, arap);
-            }
-            report.fold_over = report.folds_at.is_some();
-        }
-        seconds[3] += clock.elapsed().as_secs_f64();
+        report.fold_over = report.folds_at.is_some();
         report.warnings.extend(warnings);
         report.seconds = seconds;
         Prepared {
@@ -355,8 +347,8 @@ impl<'a> Morph<'a> {
         }
     }
 
-    /// The stroke mesh of a hanzi, else the generic mesh; `Err` with the reason for falling
-    /// back when neither can be made.
+    /// The stroke mesh of a hanzi, else the generic mesh, checked for fold-overs
+    /// (`report.folds_at`); `Err` with the reason for falling back when neither can be made.
     fn mesh(
         &self,
         ch: char,
@@ -381,10 +373,12 @@ impl<'a> Morph<'a> {
             let ds = decompose(&template, os, &self.params);
             let dt = decompose(&template, ot, &self.params);
             seconds[1] = clock.elapsed().as_secs_f64();
+            if let (Ok(ds), Ok(dt)) = (&ds, &dt) {
+                report.source_iou = Some(ds.iou);
+                report.target_iou = Some(dt.iou);
+            }
             match (ds, dt) {
                 (Ok(ds), Ok(dt)) if ds.iou.min(dt.iou) < MIN_STROKE_IOU => {
-                    report.source_iou = Some(ds.iou);
-                    report.target_iou = Some(dt.iou);
                     why_not_strokes = Some(format!(
                         "its strokes were not found (reconstruction IoU {:.3} in the source, {:.3} in the target)",
                         ds.iou, dt.iou
@@ -392,8 +386,6 @@ impl<'a> Morph<'a> {
                 }
                 (Ok(ds), Ok(dt)) => {
                     let clock = Instant::now();
-                    report.source_iou = Some(ds.iou);
-                    report.target_iou = Some(dt.iou);
                     for (side, d) in [("source", &ds), ("target", &dt)] {
                         let mut w: Vec<String> = d
                             .warnings
@@ -457,6 +449,9 @@ impl<'a> Morph<'a> {
         };
         match result {
             Ok((mesh, arap)) => {
+                let clock = Instant::now();
+                report.folds_at = first_fold(&mesh, &arap);
+                seconds[3] += clock.elapsed().as_secs_f64();
                 report.method = Method::Generic;
                 report.reason = why_not_strokes;
                 report.mesh = mesh.report;
@@ -679,10 +674,8 @@ pub fn morph_fonts(
     };
     bar.finish_and_clear();
     // A font none of whose glyphs could be read is an error, not a morph of the other font.
-    for (side, font) in [(0, source), (1, target)] {
-        let any = results
-            .iter()
-            .any(|(r, _)| if side == 0 { r.read.0 } else { r.read.1 });
+    let read = |side: fn(&GlyphReport) -> bool| results.iter().any(|(r, _)| side(r));
+    for (font, any) in [(source, read(|r| r.read.0)), (target, read(|r| r.read.1))] {
         if !any {
             return Err(Error::NoGlyphs {
                 path: font.file.spec.path.clone(),
@@ -691,14 +684,10 @@ pub fn morph_fonts(
     }
     // .notdef from the source (or the target), then the charset in order.
     let notdef = |side: &Side| {
-        side.font.glyph(0).ok().map(|g| {
-            OutGlyph {
-                path: g.path,
-                advance: g.advance,
-                vertical: g.vertical,
-            }
-            .scaled(side.scale)
-        })
+        side.font
+            .glyph(0)
+            .ok()
+            .map(|g| OutGlyph::from(g).scaled(side.scale))
     };
     let notdef = notdef(&morph.source)
         .or_else(|| notdef(&morph.target))
@@ -713,6 +702,8 @@ pub fn morph_fonts(
         cmap.extend(chars.into_iter().map(|c| (c, gid)));
     }
     cmap.sort();
+    let (per_glyph, mut outlines): (Vec<GlyphReport>, Vec<Vec<OutGlyph>>) =
+        results.into_iter().unzip();
     let mut fonts = Vec::with_capacity(ts.len());
     for (i, &t) in ts.iter().enumerate() {
         let family = opts.family_name.clone().unwrap_or_else(|| {
@@ -721,10 +712,9 @@ pub fn morph_fonts(
         let meta = morph.meta(t, &family);
         let mut glyphs = Vec::with_capacity(slots.len() + 1);
         glyphs.push(notdef.clone());
-        glyphs.extend(results.iter().map(|(_, g)| g[i].clone()));
+        glyphs.extend(outlines.iter_mut().map(|g| std::mem::take(&mut g[i])));
         fonts.push(build_font(&meta, &glyphs, &cmap)?);
     }
-    let per_glyph: Vec<GlyphReport> = results.into_iter().map(|(r, _)| r).collect();
     let methods = Method::ALL
         .iter()
         .map(|&m| (m, per_glyph.iter().filter(|g| g.method == m).count()))
@@ -793,37 +783,19 @@ pub fn run_morph(
     check_t(t)?;
     let sf = FontFile::open(source_arg)?;
     let tf = FontFile::open(target_arg)?;
-    let inputs: Vec<&Path> = vec![&sf.spec.path, &tf.spec.path];
-    atomic::check_output(out, &inputs)?;
-    if let Some(r) = report_path {
-        atomic::check_output(r, &inputs)?;
-        if same_path(r, out) {
-            return Err(Error::Argument(
-                "the report and the font would be the same file; give --report another path".into(),
-            ));
-        }
-    }
+    let outputs: Vec<&Path> = std::iter::once(out).chain(report_path).collect();
+    atomic::check_outputs(&outputs, &[&sf.spec.path, &tf.spec.path])?;
     let source = Font::parse(&sf)?;
     let target = Font::parse(&tf)?;
     let result = morph_fonts(&source, &target, &[t], opts)?;
+    // Everything is made before anything is written.
+    let json = report_path
+        .map(|_| serde_json::to_vec_pretty(&result.report))
+        .transpose()
+        .map_err(|e| Error::Build(format!("report: {e}")))?;
     atomic::write_atomic(out, &result.fonts[0])?;
-    if let Some(r) = report_path {
-        let json = serde_json::to_vec_pretty(&result.report)
-            .map_err(|e| Error::Build(format!("report: {e}")))?;
+    if let (Some(r), Some(json)) = (report_path, json) {
         atomic::write_atomic(r, &json)?;
     }
     Ok(result.report)
-}
-
-fn same_path(a: &Path, b: &Path) -> bool {
-    let abs = |p: &Path| -> PathBuf { std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf()) };
-    abs(a) == abs(b)
-}
-
-/// IoU of two outlines in output units, for tests and benchmarks.
-pub fn outline_iou(a: &BezPath, b: &BezPath) -> f64 {
-    iou(
-        &crate::geometry::flatten(a, 0.05),
-        &crate::geometry::flatten(b, 0.05),
-    )
 }

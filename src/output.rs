@@ -37,6 +37,16 @@ pub struct OutGlyph {
     pub vertical: Option<(u16, i16)>,
 }
 
+impl From<crate::input::Glyph> for OutGlyph {
+    fn from(g: crate::input::Glyph) -> OutGlyph {
+        OutGlyph {
+            path: g.path,
+            advance: g.advance,
+            vertical: g.vertical,
+        }
+    }
+}
+
 impl OutGlyph {
     /// The glyph scaled by `k` (outline, advances and vertical origin).
     pub fn scaled(&self, k: f64) -> OutGlyph {
