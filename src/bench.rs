@@ -345,6 +345,7 @@ pub fn morph(
         family_name: None,
         jobs,
         progress: false,
+        strict: false,
     };
     let t0 = Instant::now();
     let result = morph_fonts(&source, &target, &[0.0, 0.5, 1.0], &opts)?;

@@ -39,6 +39,8 @@ pub enum Error {
     Build(String),
     #[error("bad argument: {0}")]
     Argument(String),
+    #[error("{count} glyph(s) would be fallbacks, not morphs (first: {first}); --strict refuses such a font: drop --strict to write it anyway, and read the report")]
+    Strict { count: usize, first: String },
     #[error("template data: {0}")]
     Templates(String),
 }

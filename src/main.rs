@@ -39,7 +39,47 @@ enum Command {
         /// Family name of the output font (default: made from the inputs' names and t).
         #[arg(long)]
         family_name: Option<String>,
+        /// Fail (exit 2, nothing written) if any glyph would be a fallback instead of a morph.
+        #[arg(long)]
+        strict: bool,
         /// No progress bar and no summary; errors only.
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Morph two fonts at several t from one correspondence pass: one font per t, written
+    /// into DIR as PREFIX-T.ttf (each the same bytes as `morph` at that t).
+    Family {
+        /// Source font (t = 0): PATH or PATH#N.
+        source: String,
+        /// Target font (t = 1).
+        target: String,
+        /// K fonts at t = 0, 1/(K-1), …, 1.
+        #[arg(long, conflicts_with = "t", required_unless_present = "t")]
+        steps: Option<usize>,
+        /// The t to make, comma-separated (e.g. 0.25,0.5,0.75).
+        #[arg(short, long, value_delimiter = ',', allow_negative_numbers = true)]
+        t: Vec<f64>,
+        /// Output folder (made if missing).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// File name prefix of the fonts.
+        #[arg(long, default_value = "morph")]
+        prefix: String,
+        /// Write a JSON report (one for the whole family).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Characters to morph, as for morph.
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// Worker threads (default: one per core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Family name stem; each font is named "STEM T" (default: made from the inputs' names).
+        #[arg(long)]
+        family_name: Option<String>,
+        /// Fail if any glyph would be a fallback.
+        #[arg(long)]
+        strict: bool,
         #[arg(short, long)]
         quiet: bool,
     },
@@ -173,7 +213,41 @@ enum BenchWhat {
     },
 }
 
-fn run(cli: Cli) -> zimorph::Result<()> {
+/// How a run that wrote its output ended.
+#[derive(PartialEq)]
+enum Outcome {
+    /// Every glyph done as asked.
+    Done,
+    /// Written, but some glyphs are fallbacks (see the report).
+    WithFallbacks,
+}
+
+fn outcome(r: &zimorph::morph::MorphReport) -> Outcome {
+    if r.count(zimorph::morph::Method::Fallback) > 0 {
+        Outcome::WithFallbacks
+    } else {
+        Outcome::Done
+    }
+}
+
+fn morph_options(
+    charset: &str,
+    family_name: Option<String>,
+    jobs: Option<usize>,
+    strict: bool,
+    quiet: bool,
+) -> zimorph::Result<zimorph::morph::MorphOptions> {
+    use std::io::IsTerminal;
+    Ok(zimorph::morph::MorphOptions {
+        charset: Charset::parse(charset)?,
+        family_name,
+        jobs,
+        progress: !quiet && std::io::stderr().is_terminal(),
+        strict,
+    })
+}
+
+fn run(cli: Cli) -> zimorph::Result<Outcome> {
     match cli.command {
         Command::Morph {
             source,
@@ -184,20 +258,53 @@ fn run(cli: Cli) -> zimorph::Result<()> {
             charset,
             jobs,
             family_name,
+            strict,
             quiet,
         } => {
-            use std::io::IsTerminal;
-            let opts = zimorph::morph::MorphOptions {
-                charset: Charset::parse(&charset)?,
-                family_name,
-                jobs,
-                progress: !quiet && std::io::stderr().is_terminal(),
-            };
+            let opts = morph_options(&charset, family_name, jobs, strict, quiet)?;
             let r =
                 zimorph::morph::run_morph(&source, &target, t, &output, report.as_deref(), &opts)?;
             if !quiet {
                 eprintln!("wrote {}: {}", output.display(), r.summary());
             }
+            return Ok(outcome(&r));
+        }
+        Command::Family {
+            source,
+            target,
+            steps,
+            t,
+            output,
+            prefix,
+            report,
+            charset,
+            jobs,
+            family_name,
+            strict,
+            quiet,
+        } => {
+            let ts = match steps {
+                Some(k) => zimorph::morph::family_ts(k)?,
+                None => t,
+            };
+            let mut opts = morph_options(&charset, None, jobs, strict, quiet)?;
+            opts.family_name = family_name;
+            let (r, paths) = zimorph::morph::run_family(
+                &source,
+                &target,
+                &ts,
+                &output,
+                &prefix,
+                report.as_deref(),
+                &opts,
+            )?;
+            if !quiet {
+                for p in &paths {
+                    eprintln!("wrote {}", p.display());
+                }
+                eprintln!("{}", r.summary());
+            }
+            return Ok(outcome(&r));
         }
         Command::Convert {
             font,
@@ -371,12 +478,15 @@ fn run(cli: Cli) -> zimorph::Result<()> {
             println!("worst: {}", list.join(", "));
         }
     }
-    Ok(())
+    Ok(Outcome::Done)
 }
 
+/// Exit codes: 0 done; 3 written, with fallback glyphs (listed in the report); 2 failed,
+/// nothing written (clap's usage errors are 2 as well).
 fn main() -> ExitCode {
     match run(Cli::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::WithFallbacks) => ExitCode::from(3),
         Err(e) => {
             eprintln!("zimorph: error: {e}");
             ExitCode::from(2)

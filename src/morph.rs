@@ -33,7 +33,7 @@ use crate::strokes::{decompose, DecomposeParams};
 use crate::template::Templates;
 use kurbo::{Affine, BezPath, Point};
 use rayon::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Fit accuracy of the output outlines, in font units per 1000 units per em. The writer's
@@ -168,12 +168,15 @@ impl MorphReport {
 #[derive(Debug, Clone)]
 pub struct MorphOptions {
     pub charset: Charset,
-    /// Family name of the output; made from the inputs' names and t when `None`.
+    /// Family name of the output when one t is made; with several, the stem of each font's
+    /// name ("STEM T"). Made from the inputs' names and t when `None`.
     pub family_name: Option<String>,
     /// Worker threads; rayon's default (one per core) when `None`.
     pub jobs: Option<usize>,
     /// Draw a progress bar on standard error.
     pub progress: bool,
+    /// Refuse to make a font in which any glyph is a fallback.
+    pub strict: bool,
 }
 
 /// One input font of a morph, with its placement and its map from the template box to output
@@ -522,6 +525,65 @@ impl<'a> Morph<'a> {
         (p.report, glyphs)
     }
 
+    /// [`Morph::glyph`], with any panic inside the glyph's pipeline caught at the glyph
+    /// boundary: such a glyph becomes a fallback whose reason names the internal error, and
+    /// the rest of the font is made as usual.
+    pub fn glyph_isolated(&self, s: &Slot, ts: &[f64]) -> (GlyphReport, Vec<OutGlyph>) {
+        let run = || self.glyph(s.out, s.source, s.target, ts);
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+            Ok(r) => r,
+            Err(payload) => {
+                let what = payload
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| payload.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "unknown".into());
+                self.fallback_glyph(s, ts, format!("internal error (please report it): {what}"))
+            }
+        }
+    }
+
+    /// The fallback glyph of a slot at every t of `ts`, without any morphing machinery (used
+    /// when that machinery failed).
+    fn fallback_glyph(&self, s: &Slot, ts: &[f64], reason: String) -> (GlyphReport, Vec<OutGlyph>) {
+        let mut warnings = Vec::new();
+        let read = |side: &Side, ch: Option<char>, w: &mut Vec<String>| {
+            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read(side, ch, w)))
+                .ok()
+                .flatten()
+        };
+        let gs = read(&self.source, s.source, &mut warnings);
+        let gt = read(&self.target, s.target, &mut warnings);
+        let glyphs = ts
+            .iter()
+            .map(|&t| {
+                let pick = if t <= 0.5 {
+                    gs.as_ref().map(|g| (g, &self.source)).or(gt.as_ref().map(|g| (g, &self.target)))
+                } else {
+                    gt.as_ref().map(|g| (g, &self.target)).or(gs.as_ref().map(|g| (g, &self.source)))
+                };
+                pick.map(|(g, side)| OutGlyph::from(g.clone()).scaled(side.scale))
+                    .unwrap_or_default()
+            })
+            .collect::<Vec<_>>();
+        let report = GlyphReport {
+            ch: s.out,
+            code: format!("U+{:04X}", s.out as u32),
+            method: Method::Fallback,
+            reason: Some(reason),
+            source_iou: None,
+            target_iou: None,
+            mesh: MeshReport::default(),
+            fold_over: false,
+            folds_at: None,
+            points: glyphs.first().map_or(0, |g| point_count(&g.path)),
+            warnings,
+            read: (gs.is_some(), gt.is_some()),
+            seconds: [0.0; 5],
+        };
+        (report, glyphs)
+    }
+
     /// Font-wide values at `t`: the metrics of the two fonts interpolated, names and
     /// permissions from both.
     pub fn meta(&self, t: f64, family: &str) -> FontMeta {
@@ -658,7 +720,7 @@ pub fn morph_fonts(
         slots
             .par_iter()
             .map(|s| {
-                let r = morph.glyph(s.out, s.source, s.target, ts);
+                let r = morph.glyph_isolated(s, ts);
                 bar.inc(1);
                 r
             })
@@ -679,6 +741,24 @@ pub fn morph_fonts(
         if !any {
             return Err(Error::NoGlyphs {
                 path: font.file.spec.path.clone(),
+            });
+        }
+    }
+    if opts.strict {
+        let fallbacks: Vec<&GlyphReport> = results
+            .iter()
+            .map(|(r, _)| r)
+            .filter(|r| r.method == Method::Fallback)
+            .collect();
+        if let Some(first) = fallbacks.first() {
+            return Err(Error::Strict {
+                count: fallbacks.len(),
+                first: format!(
+                    "{} {}: {}",
+                    first.ch,
+                    first.code,
+                    first.reason.as_deref().unwrap_or("no reason given")
+                ),
             });
         }
     }
@@ -706,9 +786,11 @@ pub fn morph_fonts(
         results.into_iter().unzip();
     let mut fonts = Vec::with_capacity(ts.len());
     for (i, &t) in ts.iter().enumerate() {
-        let family = opts.family_name.clone().unwrap_or_else(|| {
-            format!("{} to {} {:.2}", source.info.family, target.info.family, t)
-        });
+        let family = match &opts.family_name {
+            Some(name) if ts.len() == 1 => name.clone(),
+            Some(stem) => format!("{stem} {}", t_label(t)),
+            None => format!("{} to {} {:.2}", source.info.family, target.info.family, t),
+        };
         let meta = morph.meta(t, &family);
         let mut glyphs = Vec::with_capacity(slots.len() + 1);
         glyphs.push(notdef.clone());
@@ -780,20 +862,99 @@ pub fn run_morph(
     report_path: Option<&Path>,
     opts: &MorphOptions,
 ) -> Result<MorphReport> {
-    check_t(t)?;
+    run_job(source_arg, target_arg, &[t], &[out.to_path_buf()], report_path, opts)
+}
+
+/// The t of a family of `steps` fonts, evenly spaced from 0 to 1.
+pub fn family_ts(steps: usize) -> Result<Vec<f64>> {
+    if steps < 2 {
+        return Err(Error::Argument(format!(
+            "--steps {steps}: a family needs at least 2 fonts (t = 0 and t = 1)"
+        )));
+    }
+    Ok((0..steps).map(|k| k as f64 / (steps - 1) as f64).collect())
+}
+
+/// `t` as written in file names: at most three decimals, no trailing zeros (0, 0.25, 1).
+pub fn t_label(t: f64) -> String {
+    let s = format!("{t:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s.is_empty() || s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+/// The path of the family member at `t`: `DIR/PREFIX-T.ttf`.
+pub fn family_path(dir: &Path, prefix: &str, t: f64) -> PathBuf {
+    dir.join(format!("{prefix}-{}.ttf", t_label(t)))
+}
+
+/// `zimorph family`: one font per t of `ts`, from a single correspondence pass (each glyph
+/// decomposed once and its interpolation prepared once), written into `dir` (made if missing)
+/// as `PREFIX-T.ttf`. Each font is byte-identical to `zimorph morph` at the same t.
+pub fn run_family(
+    source_arg: &str,
+    target_arg: &str,
+    ts: &[f64],
+    dir: &Path,
+    prefix: &str,
+    report_path: Option<&Path>,
+    opts: &MorphOptions,
+) -> Result<(MorphReport, Vec<PathBuf>)> {
+    if ts.is_empty() {
+        return Err(Error::Argument("no t given for the family".into()));
+    }
+    for &t in ts {
+        check_t(t)?;
+    }
+    if dir.exists() && !dir.is_dir() {
+        return Err(Error::Output {
+            path: dir.to_path_buf(),
+            reason: "it is a file; give a folder for the family".into(),
+        });
+    }
+    // The inputs are checked before the folder is made.
+    FontFile::open(source_arg)?;
+    FontFile::open(target_arg)?;
+    std::fs::create_dir_all(dir).map_err(|e| Error::Output {
+        path: dir.to_path_buf(),
+        reason: format!("cannot make the folder ({e})"),
+    })?;
+    let outs: Vec<PathBuf> = ts.iter().map(|&t| family_path(dir, prefix, t)).collect();
+    let report = run_job(source_arg, target_arg, ts, &outs, report_path, opts)?;
+    Ok((report, outs))
+}
+
+/// Reads both fonts, morphs them at every t of `ts` and writes `outs[i]` for `ts[i]` (and the
+/// report): every output is checked before the work and written only once all are made.
+fn run_job(
+    source_arg: &str,
+    target_arg: &str,
+    ts: &[f64],
+    outs: &[PathBuf],
+    report_path: Option<&Path>,
+    opts: &MorphOptions,
+) -> Result<MorphReport> {
+    for &t in ts {
+        check_t(t)?;
+    }
     let sf = FontFile::open(source_arg)?;
     let tf = FontFile::open(target_arg)?;
-    let outputs: Vec<&Path> = std::iter::once(out).chain(report_path).collect();
+    let outputs: Vec<&Path> = outs.iter().map(|p| p.as_path()).chain(report_path).collect();
     atomic::check_outputs(&outputs, &[&sf.spec.path, &tf.spec.path])?;
     let source = Font::parse(&sf)?;
     let target = Font::parse(&tf)?;
-    let result = morph_fonts(&source, &target, &[t], opts)?;
+    let result = morph_fonts(&source, &target, ts, opts)?;
     // Everything is made before anything is written.
     let json = report_path
         .map(|_| serde_json::to_vec_pretty(&result.report))
         .transpose()
         .map_err(|e| Error::Build(format!("report: {e}")))?;
-    atomic::write_atomic(out, &result.fonts[0])?;
+    for (out, font) in outs.iter().zip(&result.fonts) {
+        atomic::write_atomic(out, font)?;
+    }
     if let (Some(r), Some(json)) = (report_path, json) {
         atomic::write_atomic(r, &json)?;
     }

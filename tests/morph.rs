@@ -17,7 +17,13 @@ fn options(charset: Charset) -> MorphOptions {
         family_name: None,
         jobs: None,
         progress: false,
+        strict: false,
     }
+}
+
+/// The run wrote its output: exit 0 (every glyph morphed) or 3 (written, with fallbacks).
+fn wrote(run: &std::process::Output) -> bool {
+    matches!(run.status.code(), Some(0) | Some(3))
 }
 
 fn parse_bytes(bytes: Vec<u8>) -> FontFile {
@@ -57,7 +63,7 @@ fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
             report.to_str().unwrap(),
         ]);
         assert!(
-            run.status.success(),
+            wrote(&run),
             "{a} -> {b}: {}",
             String::from_utf8_lossy(&run.stderr)
         );
@@ -220,11 +226,7 @@ fn the_output_does_not_depend_on_the_thread_count() {
             jobs,
             "-q",
         ]);
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
-        );
+        assert!(wrote(&run), "{}", String::from_utf8_lossy(&run.stderr));
         outputs.push(std::fs::read(&out).unwrap());
     }
     assert!(outputs[0].len() > 1000);
@@ -310,4 +312,98 @@ fn t_outside_0_to_1_and_bad_fonts_are_refused_and_nothing_is_written() {
     ]);
     assert!(!run.status.success());
     assert!(String::from_utf8_lossy(&run.stderr).contains("input font"));
+}
+
+#[test]
+fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_fallbacks() {
+    let dir = scratch("family");
+    let fam = dir.join("fam");
+    let _ = std::fs::remove_dir_all(&fam);
+    // 永 and 国 are stroke morphs; ⒈ has 2 contours in one font and 1 in the other: a fallback.
+    let charset = "chars:永国⒈";
+    let (a, b) = (font_path(KAI), font_path(HEI));
+    let run = zimorph(&[
+        "family",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--steps",
+        "3",
+        "-o",
+        fam.to_str().unwrap(),
+        "--charset",
+        charset,
+        "-q",
+    ]);
+    assert_eq!(
+        run.status.code(),
+        Some(3),
+        "a fallback must give exit 3: {}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    for t in ["0", "0.5", "1"] {
+        let member = fam.join(format!("morph-{t}.ttf"));
+        assert_font_valid(&member);
+        let single = dir.join(format!("single-{t}.ttf"));
+        let run = zimorph(&[
+            "morph",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-t",
+            t,
+            "-o",
+            single.to_str().unwrap(),
+            "--charset",
+            charset,
+            "-q",
+        ]);
+        assert!(wrote(&run));
+        assert!(
+            std::fs::read(&member).unwrap() == std::fs::read(&single).unwrap(),
+            "family member t={t} differs from morph -t {t}"
+        );
+    }
+    // --strict: the fallback makes it a failure, and nothing is written.
+    let strict = dir.join("strict.ttf");
+    let _ = std::fs::remove_file(&strict);
+    let run = zimorph(&[
+        "morph",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-t",
+        "0.5",
+        "-o",
+        strict.to_str().unwrap(),
+        "--charset",
+        charset,
+        "--strict",
+    ]);
+    assert_eq!(run.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("--strict") && err.contains("⒈"), "{err}");
+    assert!(!strict.exists());
+    // Without the fallback glyph, exit 0.
+    let run = zimorph(&[
+        "morph",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-t",
+        "0.5",
+        "-o",
+        strict.to_str().unwrap(),
+        "--charset",
+        "chars:永国",
+        "--strict",
+        "-q",
+    ]);
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    // A family needs at least two steps; a t outside 0..1 is refused before any folder is made.
+    let none = dir.join("none");
+    let _ = std::fs::remove_dir_all(&none);
+    for args in [vec!["--steps", "1"], vec!["-t", "0.5,1.5"]] {
+        let mut all = vec!["family", a.to_str().unwrap(), b.to_str().unwrap(), "-o", none.to_str().unwrap()];
+        all.extend(args.iter());
+        let run = zimorph(&all);
+        assert_eq!(run.status.code(), Some(2), "{args:?}");
+        assert!(!none.exists(), "{args:?} made the folder");
+    }
 }
