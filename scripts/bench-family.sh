@@ -13,8 +13,8 @@ a="$f/gkai00mp.ttf" b="$f/wqy-microhei.ttc"
 # Exit 3 means written with fallback glyphs; both are fine here.
 /usr/bin/time -f '%e %M' -o "$out/morph.txt" ./target/release/zimorph morph "$a" "$b" -t 0.5 -o "$out/one.ttf" -q || [ $? -eq 3 ]
 /usr/bin/time -f '%e %M' -o "$out/family.txt" ./target/release/zimorph family "$a" "$b" --steps 5 -o "$out/five" -q || [ $? -eq 3 ]
-read -r mw mr < "$out/morph.txt"
-read -r fw fr < "$out/family.txt"
+read -r mw mr < <(tail -1 "$out/morph.txt")
+read -r fw fr < <(tail -1 "$out/family.txt")
 echo "morph -t 0.5:      wall $mw s, peak RSS $((mr / 1024)) MB"
 echo "family --steps 5:  wall $fw s, peak RSS $((fr / 1024)) MB"
 python3 -c "print(f'family K=5 / morph: {$fw / $mw:.3f} (wall)')"

@@ -15,7 +15,7 @@ for pair in "gkai00mp.ttf wqy-microhei.ttc" "gbsn00lp.ttf FandolHei-Regular.otf"
   o="$out/morph-${1%.*}-${2%.*}.ttf"
   /usr/bin/time -f '%e %M' -o "$out/time.txt" ./target/release/zimorph morph "$f/$1" "$f/$2" -t 0.5 -o "$o" --report "${o%.ttf}.json" -q \
     || [ $? -eq 3 ]  # 3: written, with fallback glyphs
-  read -r wall rss < "$out/time.txt"
+  read -r wall rss < <(tail -1 "$out/time.txt")
   echo "zimorph morph $1 $2 -t 0.5: wall $wall s, peak RSS $((rss / 1024)) MB, output $(stat -c %s "$o") bytes"
   ./target/release/zimorph bench morph "$f/$1" "$f/$2"
   echo

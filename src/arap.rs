@@ -115,8 +115,13 @@ impl Interpolator {
             angle.push(theta);
             stretch.push(s);
         }
-        // Consistent angles: walk the triangles across shared edges. Edges are found by
-        // sorting (edge, triangle) pairs, so that triangles sharing an edge are neighbours.
+        // Consistent angles. Each triangle's rotation is taken as the representative θ + 2πk
+        // nearest the mean rotation of its edge-connected part (area-weighted circular mean),
+        // so that neighbours agree and no rotation chain can build up a whole turn: walking
+        // from triangle to triangle and choosing each angle nearest its neighbour's lets one
+        // badly matched triangle pass a 2π offset to every triangle after it, which then spins
+        // through a full turn as t goes from 0 to 1. Parts are found by sorting
+        // (edge, triangle) pairs, so that triangles sharing an edge are neighbours.
         let mut edge_tris: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * tris.len());
         for (i, t) in tris.iter().enumerate() {
             for k in 0..3 {
@@ -138,22 +143,34 @@ impl Interpolator {
         }
         let mut seen = vec![false; tris.len()];
         let mut stack = Vec::new();
+        let mut part = Vec::new();
         for start in 0..tris.len() {
             if seen[start] {
                 continue;
             }
             seen[start] = true;
             stack.push(start);
+            part.clear();
             while let Some(i) = stack.pop() {
+                part.push(i);
                 for &j in &across[i] {
                     let j = j as usize;
                     if !seen[j] {
                         seen[j] = true;
-                        let turn = std::f64::consts::TAU;
-                        angle[j] += turn * ((angle[i] - angle[j]) / turn).round();
                         stack.push(j);
                     }
                 }
+            }
+            let (mut sx, mut cx) = (0.0, 0.0);
+            for &i in &part {
+                let w = edges(source, &tris[i]).determinant().abs();
+                sx += w * angle[i].sin();
+                cx += w * angle[i].cos();
+            }
+            let mean = sx.atan2(cx);
+            let turn = std::f64::consts::TAU;
+            for &i in &part {
+                angle[i] += turn * ((mean - angle[i]) / turn).round();
             }
         }
         // Connected components over vertices.
@@ -242,6 +259,35 @@ impl Interpolator {
             chol,
             pinned_coupling: coupling,
         })
+    }
+
+    /// The largest rotation of any triangle from source to target, in radians (after the
+    /// angles are made consistent). Glyphs of one character in two styles turn their strokes
+    /// by a few degrees; a much larger turn means the two meshes do not correspond, and the
+    /// interpolation would spin part of the glyph around.
+    pub fn max_rotation(&self) -> f64 {
+        self.angle.iter().fold(0.0, |m, a| m.max(a.abs()))
+    }
+
+    /// Per triangle, its rotation from source to target (radians, made consistent).
+    pub fn rotations(&self) -> &[f64] {
+        &self.angle
+    }
+
+    /// The area-weighted mean rotation (radians) of the triangles whose first vertex lies in
+    /// each vertex range `rings[i]..rings[i + 1]`; 0 for a ring without triangles.
+    pub fn ring_rotations(&self, rings: &[usize]) -> Vec<f64> {
+        let n = rings.len().saturating_sub(1);
+        let mut sum = vec![(0.0, 0.0); n];
+        for (t, a) in self.tris.iter().zip(&self.angle) {
+            let r = rings.partition_point(|&s| s <= t[0] as usize).saturating_sub(1);
+            if r < n && (t[1] as usize) < rings[r + 1] && (t[2] as usize) < rings[r + 1] && t[1] as usize >= rings[r] && t[2] as usize >= rings[r] {
+                let w = edges(&self.source, t).determinant().abs();
+                sum[r].0 += w * a;
+                sum[r].1 += w;
+            }
+        }
+        sum.iter().map(|&(a, w)| if w > 0.0 { a / w } else { 0.0 }).collect()
     }
 
     /// The intermediate shape at `t` (0 = source, 1 = target).

@@ -7,7 +7,7 @@
 //! ([`arap`]) → outline fit ([`fit`]) → font ([`output`]). [`morph`] runs them for a font pair.
 //! The stroke templates are [`template`] (built by [`template_build`]); shared geometry lives in
 //! [`geometry`] and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
-//! [`convert`] and [`compare`]; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
+//! [`convert`] and [`compare`]; [`variable`] writes a variable font with a morph axis; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
 #![warn(missing_docs)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 
@@ -30,10 +30,12 @@ pub mod morph;
 pub mod outline;
 pub mod output;
 pub mod placement;
+pub mod preview;
 pub mod skeleton;
 pub mod strokes;
 pub mod template;
 pub mod template_build;
 pub mod triangulate;
+pub mod variable;
 
 pub use error::{Error, GlyphError, Result};

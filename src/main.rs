@@ -83,6 +83,67 @@ enum Command {
         #[arg(short, long)]
         quiet: bool,
     },
+    /// Make one TrueType variable font with a morph axis (MRPH, 0 = SOURCE … 100 = TARGET)
+    /// whose every axis value follows the as-rigid-as-possible path within the tolerance.
+    Variable {
+        /// Source font (axis 0): PATH or PATH#N.
+        source: String,
+        /// Target font (axis 100).
+        target: String,
+        /// Output variable TrueType font.
+        #[arg(short, long)]
+        output: PathBuf,
+        /// At most N masters per glyph, the two ends included.
+        #[arg(long, default_value_t = 16)]
+        masters: usize,
+        /// Largest allowed distance of a vertex from its ARAP position at any whole axis value,
+        /// in font units (at most 2).
+        #[arg(long, default_value_t = 1.5)]
+        tolerance: f64,
+        /// Write a JSON report: masters, deviation per axis value, and the morph's per-glyph report.
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Characters to include, as for morph.
+        #[arg(long, default_value = "gb2312")]
+        charset: String,
+        /// Worker threads (default: one per core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        /// Family name (default: made from the inputs' names).
+        #[arg(long)]
+        family_name: Option<String>,
+        /// Fail if any glyph would be a fallback.
+        #[arg(long)]
+        strict: bool,
+        #[arg(short, long)]
+        quiet: bool,
+    },
+    /// Draw characters as rows of morph frames, source to target (SVG or PNG), or write a web
+    /// page with the variable font and a slider (--html DIR).
+    Preview {
+        /// Source font (left): PATH or PATH#N.
+        source: String,
+        /// Target font (right).
+        target: String,
+        /// The characters to show.
+        #[arg(long)]
+        chars: String,
+        /// Frames per character, the two ends included.
+        #[arg(long, default_value_t = 7)]
+        frames: usize,
+        /// Output sheet: NAME.svg or NAME.png.
+        #[arg(short, long, required_unless_present = "html")]
+        output: Option<PathBuf>,
+        /// Also (or instead) write DIR/index.html and DIR/morph-VF.ttf: the variable font of the
+        /// characters with a slider.
+        #[arg(long)]
+        html: Option<PathBuf>,
+        /// Worker threads (default: one per core).
+        #[arg(short, long)]
+        jobs: Option<usize>,
+        #[arg(short, long)]
+        quiet: bool,
+    },
     /// Write the chosen characters of one font as a TrueType font.
     Convert {
         /// Input font: PATH, or PATH#N for face N of a collection (.ttc).
@@ -305,6 +366,61 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
                 eprintln!("{}", r.summary());
             }
             return Ok(outcome(&r));
+        }
+        Command::Variable {
+            source,
+            target,
+            output,
+            masters,
+            tolerance,
+            report,
+            charset,
+            jobs,
+            family_name,
+            strict,
+            quiet,
+        } => {
+            let opts = zimorph::variable::VariableOptions {
+                morph: morph_options(&charset, family_name, jobs, strict, quiet)?,
+                max_masters: masters,
+                tolerance,
+            };
+            let r = zimorph::variable::run_variable(
+                &source,
+                &target,
+                &output,
+                report.as_deref(),
+                &opts,
+            )?;
+            if !quiet {
+                eprintln!("wrote {}: {}", output.display(), r.summary());
+            }
+            return Ok(outcome(&r.morph));
+        }
+        Command::Preview {
+            source,
+            target,
+            chars,
+            frames,
+            output,
+            html,
+            jobs,
+            quiet,
+        } => {
+            if let Some(out) = &output {
+                let r = zimorph::preview::run_preview(&source, &target, &chars, frames, out, jobs)?;
+                if !quiet {
+                    eprintln!("wrote {}: {}", out.display(), r.summary());
+                }
+            }
+            if let Some(dir) = &html {
+                let mut opts = zimorph::variable::VariableOptions::default();
+                opts.morph.jobs = jobs;
+                let r = zimorph::preview::run_html(&source, &target, &chars, dir, &opts)?;
+                if !quiet {
+                    eprintln!("wrote {}/index.html and morph-VF.ttf: {}", dir.display(), r.summary());
+                }
+            }
         }
         Command::Convert {
             font,

@@ -27,7 +27,7 @@ use crate::geometry::union;
 use crate::input::{Font, FontFile, Glyph};
 use crate::mesh::{stroke_mesh, Mesh, MeshReport};
 use crate::outline::Outline;
-use crate::output::{build_font, point_count, FontMeta, OutGlyph};
+use crate::output::{build_font, point_count, FontMeta, Metrics, OutGlyph};
 use crate::placement::Placement;
 use crate::strokes::{decompose, DecomposeParams};
 use crate::template::Templates;
@@ -45,6 +45,14 @@ pub const FIT_ACCURACY: f64 = 1.0;
 /// them would draw a broken glyph. Such glyphs get the generic morph or the fallback, and the
 /// report says why.
 pub const MIN_STROKE_IOU: f64 = 0.75;
+
+/// A mesh whose interpolation moves some vertex farther than this (template-box units, 1024
+/// per em) from the straight line between its two ends is not used: the strokes of two styles
+/// of one character turn by a few degrees, and a point that swings a tenth of the em off its
+/// path means the two meshes' points do not correspond (a stroke cut in the wrong place, or
+/// its points slid along it), so the glyph would spin and blot between the ends. Such a glyph
+/// gets the next method, and the report says why.
+pub const MAX_DETOUR: f64 = 100.0;
 
 /// The intermediate t at which every mesh is checked for inverted triangles.
 pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
@@ -96,6 +104,9 @@ pub struct GlyphReport {
     /// The first intermediate t at which a triangle inverts, if any.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub folds_at: Option<f64>,
+    /// The farthest a mesh vertex strays from its straight path (template-box units, 1024 per
+    /// em): see [`MAX_DETOUR`].
+    pub detour: f64,
     /// Points of the written glyph (at the first t written).
     pub points: usize,
     pub warnings: Vec<String>,
@@ -214,7 +225,7 @@ pub struct Morph<'a> {
 }
 
 /// The shape of a glyph prepared for interpolation.
-enum Shape {
+pub(crate) enum Shape {
     Mesh {
         mesh: Mesh,
         arap: Box<Interpolator>,
@@ -224,11 +235,29 @@ enum Shape {
 }
 
 /// One glyph prepared once, to be evaluated at any t.
-struct Prepared {
-    shape: Shape,
+pub(crate) struct Prepared {
+    pub(crate) shape: Shape,
+    /// Advance in output units at t = 0 and t = 1.
     advance: (f64, f64),
+    /// Vertical advance and origin at t = 0 and t = 1.
     vertical: Option<((f64, f64), (f64, f64))>,
-    report: GlyphReport,
+    pub(crate) report: GlyphReport,
+}
+
+impl Prepared {
+    /// The glyph's metrics at `t`, rounded to font units.
+    pub(crate) fn metrics_at(&self, t: f64) -> Metrics {
+        let u = |v: f64| v.round().clamp(0.0, 65535.0) as u16;
+        Metrics {
+            advance: u(lerp(self.advance.0, self.advance.1, t)),
+            vertical: self.vertical.map(|(a, b)| {
+                (
+                    u(lerp(a.0, b.0, t)),
+                    lerp(a.1, b.1, t).round().clamp(-32768.0, 32767.0) as i16,
+                )
+            }),
+        }
+    }
 }
 
 fn lerp(a: f64, b: f64, t: f64) -> f64 {
@@ -270,7 +299,7 @@ impl<'a> Morph<'a> {
         lerp_affine(self.source.to_out, self.target.to_out, t)
     }
 
-    fn prepare(&self, out_ch: char, src_ch: Option<char>, tgt_ch: Option<char>) -> Prepared {
+    pub(crate) fn prepare(&self, out_ch: char, src_ch: Option<char>, tgt_ch: Option<char>) -> Prepared {
         let clock = Instant::now();
         let mut seconds = [0.0; 5];
         let mut warnings = Vec::new();
@@ -312,6 +341,7 @@ impl<'a> Morph<'a> {
             mesh: MeshReport::default(),
             fold_over: false,
             folds_at: None,
+            detour: 0.0,
             points: 0,
             warnings: Vec::new(),
             read: (gs.is_some(), gt.is_some()),
@@ -408,27 +438,32 @@ impl<'a> Morph<'a> {
                     match built {
                         Ok((mut mesh, mut arap)) => {
                             // Connection triangles only glue strokes together; where the
-                            // glued mesh folds over, the strokes are interpolated apart.
+                            // glued mesh folds over or swings, the strokes are interpolated
+                            // apart.
                             let clock = Instant::now();
-                            report.folds_at = first_fold(&mesh, &arap);
-                            if report.folds_at.is_some()
-                                && mesh.report.dropped_links < template.connections.len()
-                            {
+                            let mut check = check_path(&mesh, &arap);
+                            if !check.clean() && mesh.report.dropped_links < template.connections.len() {
                                 if let Ok((m, a)) = build(false) {
-                                    if first_fold(&m, &a).is_none() {
+                                    let c = check_path(&m, &a);
+                                    if c.clean() {
                                         report.warnings.push(
-                                            "connection triangles left out to avoid a fold-over"
+                                            "connection triangles left out to avoid a fold-over or a swing"
                                                 .into(),
                                         );
-                                        report.folds_at = None;
-                                        (mesh, arap) = (m, a);
+                                        (mesh, arap, check) = (m, a, c);
                                     }
                                 }
                             }
                             seconds[3] += clock.elapsed().as_secs_f64();
-                            report.method = Method::Stroke;
-                            report.mesh = mesh.report;
-                            return Ok((mesh, arap));
+                            report.folds_at = check.folds_at;
+                            report.detour = check.detour;
+                            if check.detour <= MAX_DETOUR {
+                                report.method = Method::Stroke;
+                                report.mesh = mesh.report;
+                                return Ok((mesh, arap));
+                            }
+                            report.folds_at = None;
+                            why_not_strokes = Some(check.swing("stroke"));
                         }
                         Err(e) => why_not_strokes = Some(format!("stroke mesh: {e}")),
                     }
@@ -453,8 +488,14 @@ impl<'a> Morph<'a> {
         match result {
             Ok((mesh, arap)) => {
                 let clock = Instant::now();
-                report.folds_at = first_fold(&mesh, &arap);
+                let check = check_path(&mesh, &arap);
                 seconds[3] += clock.elapsed().as_secs_f64();
+                if check.detour > MAX_DETOUR {
+                    report.detour = check.detour;
+                    return Err(reason(check.swing("contour")));
+                }
+                report.folds_at = check.folds_at;
+                report.detour = check.detour;
                 report.method = Method::Generic;
                 report.reason = why_not_strokes;
                 report.mesh = mesh.report;
@@ -507,16 +548,11 @@ impl<'a> Morph<'a> {
         let glyphs: Vec<OutGlyph> = ts
             .iter()
             .map(|&t| {
-                let u = |v: f64| v.round().clamp(0.0, 65535.0) as u16;
+                let m = p.metrics_at(t);
                 OutGlyph {
                     path: self.outline_at(&p, t),
-                    advance: u(lerp(p.advance.0, p.advance.1, t)),
-                    vertical: p.vertical.map(|(a, b)| {
-                        (
-                            u(lerp(a.0, b.0, t)),
-                            lerp(a.1, b.1, t).round().clamp(-32768.0, 32767.0) as i16,
-                        )
-                    }),
+                    advance: m.advance,
+                    vertical: m.vertical,
                 }
             })
             .collect();
@@ -525,27 +561,9 @@ impl<'a> Morph<'a> {
         (p.report, glyphs)
     }
 
-    /// [`Morph::glyph`], with any panic inside the glyph's pipeline caught at the glyph
-    /// boundary: such a glyph becomes a fallback whose reason names the internal error, and
-    /// the rest of the font is made as usual.
-    pub fn glyph_isolated(&self, s: &Slot, ts: &[f64]) -> (GlyphReport, Vec<OutGlyph>) {
-        let run = || self.glyph(s.out, s.source, s.target, ts);
-        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
-            Ok(r) => r,
-            Err(payload) => {
-                let what = payload
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| payload.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "unknown".into());
-                self.fallback_glyph(s, ts, format!("internal error (please report it): {what}"))
-            }
-        }
-    }
-
     /// The fallback glyph of a slot at every t of `ts`, without any morphing machinery (used
     /// when that machinery failed).
-    fn fallback_glyph(&self, s: &Slot, ts: &[f64], reason: String) -> (GlyphReport, Vec<OutGlyph>) {
+    pub fn fallback_glyph(&self, s: &Slot, ts: &[f64], reason: String) -> (GlyphReport, Vec<OutGlyph>) {
         let mut warnings = Vec::new();
         let read = |side: &Side, ch: Option<char>, w: &mut Vec<String>| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read(side, ch, w)))
@@ -576,6 +594,7 @@ impl<'a> Morph<'a> {
             mesh: MeshReport::default(),
             fold_over: false,
             folds_at: None,
+            detour: 0.0,
             points: glyphs.first().map_or(0, |g| point_count(&g.path)),
             warnings,
             read: (gs.is_some(), gt.is_some()),
@@ -632,12 +651,45 @@ impl<'a> Morph<'a> {
     }
 }
 
-/// The first t of [`FOLD_CHECK`] at which a triangle of the mesh is inverted.
-fn first_fold(mesh: &Mesh, arap: &Interpolator) -> Option<f64> {
-    FOLD_CHECK
-        .iter()
-        .copied()
-        .find(|&t| !inverted(&mesh.source, &arap.at(t), &mesh.tris).is_empty())
+/// What the interpolation does between the ends, seen at [`FOLD_CHECK`].
+struct PathCheck {
+    /// The first t at which a triangle is inverted.
+    folds_at: Option<f64>,
+    /// The farthest any vertex strays from the straight line between its two ends
+    /// (template-box units, 1024 per em).
+    detour: f64,
+}
+
+impl PathCheck {
+    fn clean(&self) -> bool {
+        self.folds_at.is_none() && self.detour <= MAX_DETOUR
+    }
+
+    fn swing(&self, what: &str) -> String {
+        format!(
+            "its {what} interpolation swings a point {:.0} units off its path (more than {MAX_DETOUR:.0}): the two glyphs' {what}s do not correspond",
+            self.detour
+        )
+    }
+}
+
+/// Checks the mesh's interpolation at every t of [`FOLD_CHECK`] for inverted triangles and
+/// for the farthest detour of a vertex from its straight path.
+fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
+    let mut check = PathCheck {
+        folds_at: None,
+        detour: 0.0,
+    };
+    for &t in &FOLD_CHECK {
+        let pts = arap.at(t);
+        if check.folds_at.is_none() && !inverted(&mesh.source, &pts, &mesh.tris).is_empty() {
+            check.folds_at = Some(t);
+        }
+        for ((p, a), b) in pts.iter().zip(&mesh.source).zip(&mesh.target) {
+            check.detour = check.detour.max((*p - a.lerp(*b, t)).hypot());
+        }
+    }
+    check
 }
 
 fn empty_interpolator() -> Interpolator {
@@ -697,13 +749,31 @@ pub struct MorphOutput {
     pub report: MorphReport,
 }
 
-/// Morphs the charset's glyphs of two fonts at every t of `ts` (each in 0..=1).
-pub fn morph_fonts(
-    source: &Font,
-    target: &Font,
+/// Every glyph of a charset worked on in parallel: what [`run_glyphs`] gives the font writer.
+pub struct GlyphRun<'a, T> {
+    pub morph: Morph<'a>,
+    pub slots: Vec<Slot>,
+    /// Character → glyph index (glyph 0 is .notdef, glyph k + 1 is `slots[k]`).
+    pub cmap: Vec<(char, u16)>,
+    /// The .notdef glyph, from the source (or the target), in output units.
+    pub notdef: OutGlyph,
+    /// Per slot, what `work` made of it.
+    pub items: Vec<T>,
+    pub report: MorphReport,
+}
+
+/// Runs `work` on every glyph of the charset that either font has, in parallel (a panic inside
+/// it is caught at the glyph boundary and turned into `on_panic`'s result), then checks the
+/// run as a whole: a font none of whose glyphs could be read is an error, and with
+/// `opts.strict` so is any fallback. `ts` is recorded in the report.
+pub fn run_glyphs<'a, T: Send>(
+    source: &'a Font<'a>,
+    target: &'a Font<'a>,
     ts: &[f64],
     opts: &MorphOptions,
-) -> Result<MorphOutput> {
+    work: impl Fn(&Morph<'a>, &Slot) -> (GlyphReport, T) + Sync,
+    on_panic: impl Fn(&Morph<'a>, &Slot, String) -> (GlyphReport, T) + Sync,
+) -> Result<GlyphRun<'a, T>> {
     let start = Instant::now();
     for &t in ts {
         check_t(t)?;
@@ -716,11 +786,20 @@ pub fn morph_fonts(
         });
     }
     let bar = progress_bar(opts.progress, slots.len() as u64);
-    let work = || {
+    let each = || {
         slots
             .par_iter()
             .map(|s| {
-                let r = morph.glyph_isolated(s, ts);
+                let run = || work(&morph, s);
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run))
+                    .unwrap_or_else(|payload| {
+                        let what = payload
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| payload.downcast_ref::<String>().cloned())
+                            .unwrap_or_else(|| "unknown".into());
+                        on_panic(&morph, s, format!("internal error (please report it): {what}"))
+                    });
                 bar.inc(1);
                 r
             })
@@ -731,8 +810,8 @@ pub fn morph_fonts(
             .num_threads(n.max(1))
             .build()
             .map_err(|e| Error::Argument(format!("cannot start {n} worker threads: {e}")))?
-            .install(work),
-        None => work(),
+            .install(each),
+        None => each(),
     };
     bar.finish_and_clear();
     // A font none of whose glyphs could be read is an error, not a morph of the other font.
@@ -782,21 +861,7 @@ pub fn morph_fonts(
         cmap.extend(chars.into_iter().map(|c| (c, gid)));
     }
     cmap.sort();
-    let (per_glyph, mut outlines): (Vec<GlyphReport>, Vec<Vec<OutGlyph>>) =
-        results.into_iter().unzip();
-    let mut fonts = Vec::with_capacity(ts.len());
-    for (i, &t) in ts.iter().enumerate() {
-        let family = match &opts.family_name {
-            Some(name) if ts.len() == 1 => name.clone(),
-            Some(stem) => format!("{stem} {}", t_label(t)),
-            None => format!("{} to {} {:.2}", source.info.family, target.info.family, t),
-        };
-        let meta = morph.meta(t, &family);
-        let mut glyphs = Vec::with_capacity(slots.len() + 1);
-        glyphs.push(notdef.clone());
-        glyphs.extend(outlines.iter_mut().map(|g| std::mem::take(&mut g[i])));
-        fonts.push(build_font(&meta, &glyphs, &cmap)?);
-    }
+    let (per_glyph, items): (Vec<GlyphReport>, Vec<T>) = results.into_iter().unzip();
     let methods = Method::ALL
         .iter()
         .map(|&m| (m, per_glyph.iter().filter(|g| g.method == m).count()))
@@ -824,7 +889,56 @@ pub fn morph_fonts(
             .collect(),
         per_glyph,
     };
-    Ok(MorphOutput { fonts, report })
+    Ok(GlyphRun {
+        morph,
+        slots,
+        cmap,
+        notdef,
+        items,
+        report,
+    })
+}
+
+/// The family name of the font at `t`: `opts.family_name` when one t is made, "STEM T" with
+/// several, else made from the inputs' names.
+pub fn family_name(opts: &MorphOptions, source: &Font, target: &Font, t: f64, several: bool) -> String {
+    match &opts.family_name {
+        Some(name) if !several => name.clone(),
+        Some(stem) => format!("{stem} {}", t_label(t)),
+        None => format!("{} to {} {:.2}", source.info.family, target.info.family, t),
+    }
+}
+
+/// Morphs the charset's glyphs of two fonts at every t of `ts` (each in 0..=1).
+pub fn morph_fonts<'a>(
+    source: &'a Font<'a>,
+    target: &'a Font<'a>,
+    ts: &[f64],
+    opts: &MorphOptions,
+) -> Result<MorphOutput> {
+    let start = Instant::now();
+    let mut run = run_glyphs(
+        source,
+        target,
+        ts,
+        opts,
+        |m, s| m.glyph(s.out, s.source, s.target, ts),
+        |m, s, why| m.fallback_glyph(s, ts, why),
+    )?;
+    let mut fonts = Vec::with_capacity(ts.len());
+    for (i, &t) in ts.iter().enumerate() {
+        let family = family_name(opts, source, target, t, ts.len() > 1);
+        let meta = run.morph.meta(t, &family);
+        let mut glyphs = Vec::with_capacity(run.slots.len() + 1);
+        glyphs.push(run.notdef.clone());
+        glyphs.extend(run.items.iter_mut().map(|g| std::mem::take(&mut g[i])));
+        fonts.push(build_font(&meta, &glyphs, &run.cmap)?);
+    }
+    run.report.seconds = start.elapsed().as_secs_f64();
+    Ok(MorphOutput {
+        fonts,
+        report: run.report,
+    })
 }
 
 /// Refuses a t outside 0..=1: zimorph interpolates, it does not extrapolate.
@@ -862,7 +976,7 @@ pub fn run_morph(
     report_path: Option<&Path>,
     opts: &MorphOptions,
 ) -> Result<MorphReport> {
-    run_job(source_arg, target_arg, &[t], &[out.to_path_buf()], report_path, opts)
+    run_static(source_arg, target_arg, &[t], &[out.to_path_buf()], report_path, opts)
 }
 
 /// The t of a family of `steps` fonts, evenly spaced from 0 to 1.
@@ -923,13 +1037,43 @@ pub fn run_family(
         reason: format!("cannot make the folder ({e})"),
     })?;
     let outs: Vec<PathBuf> = ts.iter().map(|&t| family_path(dir, prefix, t)).collect();
-    let report = run_job(source_arg, target_arg, ts, &outs, report_path, opts)?;
+    let report = run_static(source_arg, target_arg, ts, &outs, report_path, opts)?;
     Ok((report, outs))
 }
 
-/// Reads both fonts, morphs them at every t of `ts` and writes `outs[i]` for `ts[i]` (and the
-/// report): every output is checked before the work and written only once all are made.
-fn run_job(
+/// Reads both fonts, makes the output files with `make` and writes them (`outs[i]` gets the
+/// i-th) and the report: every output is checked before the work, and written only once all
+/// are made.
+pub fn run_job<R: serde::Serialize>(
+    source_arg: &str,
+    target_arg: &str,
+    outs: &[PathBuf],
+    report_path: Option<&Path>,
+    make: impl FnOnce(&Font, &Font) -> Result<(Vec<Vec<u8>>, R)>,
+) -> Result<R> {
+    let sf = FontFile::open(source_arg)?;
+    let tf = FontFile::open(target_arg)?;
+    let outputs: Vec<&Path> = outs.iter().map(|p| p.as_path()).chain(report_path).collect();
+    atomic::check_outputs(&outputs, &[&sf.spec.path, &tf.spec.path])?;
+    let source = Font::parse(&sf)?;
+    let target = Font::parse(&tf)?;
+    let (files, report) = make(&source, &target)?;
+    // Everything is made before anything is written.
+    let json = report_path
+        .map(|_| serde_json::to_vec_pretty(&report))
+        .transpose()
+        .map_err(|e| Error::Build(format!("report: {e}")))?;
+    for (out, bytes) in outs.iter().zip(&files) {
+        atomic::write_atomic(out, bytes)?;
+    }
+    if let (Some(r), Some(json)) = (report_path, json) {
+        atomic::write_atomic(r, &json)?;
+    }
+    Ok(report)
+}
+
+/// [`run_job`] for static fonts at every t of `ts`.
+fn run_static(
     source_arg: &str,
     target_arg: &str,
     ts: &[f64],
@@ -940,23 +1084,8 @@ fn run_job(
     for &t in ts {
         check_t(t)?;
     }
-    let sf = FontFile::open(source_arg)?;
-    let tf = FontFile::open(target_arg)?;
-    let outputs: Vec<&Path> = outs.iter().map(|p| p.as_path()).chain(report_path).collect();
-    atomic::check_outputs(&outputs, &[&sf.spec.path, &tf.spec.path])?;
-    let source = Font::parse(&sf)?;
-    let target = Font::parse(&tf)?;
-    let result = morph_fonts(&source, &target, ts, opts)?;
-    // Everything is made before anything is written.
-    let json = report_path
-        .map(|_| serde_json::to_vec_pretty(&result.report))
-        .transpose()
-        .map_err(|e| Error::Build(format!("report: {e}")))?;
-    for (out, font) in outs.iter().zip(&result.fonts) {
-        atomic::write_atomic(out, font)?;
-    }
-    if let (Some(r), Some(json)) = (report_path, json) {
-        atomic::write_atomic(r, &json)?;
-    }
-    Ok(result.report)
+    run_job(source_arg, target_arg, outs, report_path, |s, t| {
+        let r = morph_fonts(s, t, ts, opts)?;
+        Ok((r.fonts, r.report))
+    })
 }

@@ -86,6 +86,8 @@ pub struct FontMeta {
     pub vertical: Option<(i16, i16, i16)>,
     pub created: i64,
     pub modified: i64,
+    /// Further name records (id ≥ 256: axis and instance names of a variable font).
+    pub extra_names: Vec<(u16, String)>,
 }
 
 /// Converts a path to lines and quadratics only, in TrueType contour direction, on the integer
@@ -248,7 +250,9 @@ pub fn point_count(path: &BezPath) -> usize {
     }
 }
 
-fn simple_glyph(gid: u16, path: &BezPath) -> Result<WGlyph, GlyphError> {
+/// The glyf form of a path in font units (cubics to quadratics, TrueType direction, rounded);
+/// `Empty` for a path without contours.
+pub fn simple_glyph(gid: u16, path: &BezPath) -> Result<WGlyph, GlyphError> {
     if path.elements().is_empty() {
         return Ok(WGlyph::Empty);
     }
@@ -290,6 +294,7 @@ fn name_records(meta: &FontMeta) -> Vec<NameRecord> {
     if let Some(u) = &meta.license_url {
         entries.push((14, u.clone()));
     }
+    entries.extend(meta.extra_names.iter().cloned());
     let mut records: Vec<NameRecord> = entries
         .into_iter()
         .filter(|(_, s)| !s.is_empty())
@@ -302,21 +307,55 @@ fn name_records(meta: &FontMeta) -> Vec<NameRecord> {
 /// Builds the font. Glyph 0 is `.notdef` and must be the first entry of `glyphs`; `cmap` maps
 /// characters to indices into `glyphs`.
 pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) -> Result<Vec<u8>> {
+    let written = glyphs
+        .iter()
+        .enumerate()
+        .map(|(gid, g)| simple_glyph(gid as u16, &g.path))
+        .collect::<std::result::Result<Vec<_>, _>>()
+        .map_err(|e| Error::Build(e.to_string()))?;
+    let metrics: Vec<Metrics> = glyphs
+        .iter()
+        .map(|g| Metrics {
+            advance: g.advance,
+            vertical: g.vertical,
+        })
+        .collect();
+    assemble(meta, &metrics, &written, cmap, &[])
+}
+
+/// The advance and vertical metrics of one glyph.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Metrics {
+    pub advance: u16,
+    /// Vertical advance and vertical origin (top), where the font has vertical metrics.
+    pub vertical: Option<(u16, i16)>,
+}
+
+/// Builds the font from glyphs already in glyf form (`glyphs[i]` with `metrics[i]`), adding
+/// `extra` tables as they are (fvar, gvar, STAT of a variable font).
+pub fn assemble(
+    meta: &FontMeta,
+    metrics: &[Metrics],
+    written: &[WGlyph],
+    cmap: &[(char, u16)],
+    extra: &[(Tag, Vec<u8>)],
+) -> Result<Vec<u8>> {
     let err = |e: String| Error::Build(e);
-    if glyphs.is_empty() || glyphs.len() > u16::MAX as usize {
+    if written.is_empty() || written.len() > u16::MAX as usize || metrics.len() != written.len() {
         return Err(err(format!(
-            "a font needs 1 to 65535 glyphs, got {}",
-            glyphs.len()
+            "a font needs 1 to 65535 glyphs, got {} (with {} metrics)",
+            written.len(),
+            metrics.len()
         )));
     }
+    let glyphs = metrics;
     let mut builder = GlyfLocaBuilder::new();
     let mut bbox: Option<Bbox> = None;
     let (mut max_points, mut max_contours) = (0u16, 0u16);
     let mut lsbs = Vec::with_capacity(glyphs.len());
     let mut extents = Vec::with_capacity(glyphs.len());
-    for (gid, g) in glyphs.iter().enumerate() {
-        let wg = simple_glyph(gid as u16, &g.path).map_err(|e| err(e.to_string()))?;
-        match &wg {
+    for (gid, wg) in written.iter().enumerate() {
+        match wg {
             WGlyph::Simple(s) => {
                 let points: usize = s.contours.iter().map(|c| c.len()).sum();
                 max_points = max_points.max(points.min(u16::MAX as usize) as u16);
@@ -339,7 +378,7 @@ pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) ->
                 extents.push(None);
             }
         }
-        match &wg {
+        match wg {
             WGlyph::Simple(s) => builder.add_glyph(s),
             _ => builder.add_glyph(&WGlyph::Empty),
         }
@@ -511,6 +550,9 @@ pub fn build_font(meta: &FontMeta, glyphs: &[OutGlyph], cmap: &[(char, u16)]) ->
     fb.add_table(&post).map_err(add)?;
     fb.add_table(&glyf).map_err(add)?;
     fb.add_table(&loca).map_err(add)?;
+    for (tag, data) in extra {
+        fb.add_raw(*tag, data.as_slice());
+    }
     if let Some((asc, desc, gap)) = meta.vertical {
         let mut min_tsb = i16::MAX;
         let mut min_bsb = i16::MAX;
@@ -637,6 +679,7 @@ impl FontMeta {
             vertical: info.vertical.map(|v| (v.ascender, v.descender, v.line_gap)),
             created: info.created,
             modified: info.modified,
+            extra_names: Vec::new(),
         }
     }
 }
