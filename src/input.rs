@@ -303,6 +303,11 @@ impl<'a> Font<'a> {
         self.face.glyph_index(ch).map(|g| g.0).filter(|&g| g != 0)
     }
 
+    /// Number of glyphs in the font.
+    pub fn num_glyphs(&self) -> u16 {
+        self.face.number_of_glyphs()
+    }
+
     /// Whether the font maps `ch` to a glyph.
     pub fn has_char(&self, ch: char) -> bool {
         self.glyph_index(ch).is_some()

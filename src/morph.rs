@@ -52,7 +52,7 @@ pub const MIN_STROKE_IOU: f64 = 0.75;
 /// path means the two meshes' points do not correspond (a stroke cut in the wrong place, or
 /// its points slid along it), so the glyph would spin and blot between the ends. Such a glyph
 /// gets the next method, and the report says why.
-pub const MAX_DETOUR: f64 = 100.0;
+pub const MAX_DETOUR: f64 = 50.0;
 
 /// The intermediate t at which every mesh is checked for inverted triangles.
 pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
@@ -107,6 +107,9 @@ pub struct GlyphReport {
     /// The farthest a mesh vertex strays from its straight path (template-box units, 1024 per
     /// em): see [`MAX_DETOUR`].
     pub detour: f64,
+    /// Strokes (or contours) that move on straight lines because their as-rigid-as-possible
+    /// path swings (see [`MAX_DETOUR`]).
+    pub straight: usize,
     /// Points of the written glyph (at the first t written).
     pub points: usize,
     pub warnings: Vec<String>,
@@ -137,6 +140,9 @@ pub struct MorphReport {
     /// Glyphs per method.
     pub methods: std::collections::BTreeMap<Method, usize>,
     pub fold_overs: usize,
+    /// Strokes (or contours) moved on straight lines, over all glyphs, and the glyphs with any.
+    pub straight_rings: usize,
+    pub straight_glyphs: usize,
     pub with_warnings: usize,
     /// Characters of the charset neither font has.
     pub missing: usize,
@@ -164,11 +170,12 @@ impl MorphReport {
             .map(|(m, n)| format!("{n} {}", m.name()))
             .collect();
         format!(
-            "{} glyphs ({}), {} with warnings, {} fold-overs, {} missing in both fonts, {:.1} s",
+            "{} glyphs ({}), {} with warnings, {} fold-overs, {} with strokes moved straight, {} missing in both fonts, {:.1} s",
             self.glyphs,
             methods.join(", "),
             self.with_warnings,
             self.fold_overs,
+            self.straight_glyphs,
             self.missing,
             self.seconds
         )
@@ -342,6 +349,7 @@ impl<'a> Morph<'a> {
             fold_over: false,
             folds_at: None,
             detour: 0.0,
+            straight: 0,
             points: 0,
             warnings: Vec::new(),
             read: (gs.is_some(), gt.is_some()),
@@ -454,6 +462,17 @@ impl<'a> Morph<'a> {
                                     }
                                 }
                             }
+                            // Strokes that still swing move on straight lines.
+                            if check.detour > MAX_DETOUR {
+                                let unlinked = stroke_mesh(&template, &ds.strokes, &dt.strokes, false);
+                                if let Some((m, a, c, k)) = straighten(unlinked) {
+                                    report.warnings.push(format!(
+                                        "{k} stroke(s) move on straight lines: their as-rigid-as-possible path swings (their points do not correspond)"
+                                    ));
+                                    report.straight = k;
+                                    (mesh, arap, check) = (m, a, c);
+                                }
+                            }
                             seconds[3] += clock.elapsed().as_secs_f64();
                             report.folds_at = check.folds_at;
                             report.detour = check.detour;
@@ -463,6 +482,7 @@ impl<'a> Morph<'a> {
                                 return Ok((mesh, arap));
                             }
                             report.folds_at = None;
+                            report.straight = 0;
                             why_not_strokes = Some(check.swing("stroke"));
                         }
                         Err(e) => why_not_strokes = Some(format!("stroke mesh: {e}")),
@@ -486,11 +506,21 @@ impl<'a> Morph<'a> {
             None => e,
         };
         match result {
-            Ok((mesh, arap)) => {
+            Ok((mut mesh, mut arap)) => {
                 let clock = Instant::now();
-                let check = check_path(&mesh, &arap);
+                let mut check = check_path(&mesh, &arap);
+                if check.detour > MAX_DETOUR {
+                    if let Some((m, a, c, k)) = straighten(mesh.clone()) {
+                        report.warnings.push(format!(
+                            "{k} contour(s) move on straight lines: their as-rigid-as-possible path swings"
+                        ));
+                        report.straight = k;
+                        (mesh, arap, check) = (m, a, c);
+                    }
+                }
                 seconds[3] += clock.elapsed().as_secs_f64();
                 if check.detour > MAX_DETOUR {
+                    report.straight = 0;
                     report.detour = check.detour;
                     return Err(reason(check.swing("contour")));
                 }
@@ -595,6 +625,7 @@ impl<'a> Morph<'a> {
             fold_over: false,
             folds_at: None,
             detour: 0.0,
+            straight: 0,
             points: glyphs.first().map_or(0, |g| point_count(&g.path)),
             warnings,
             read: (gs.is_some(), gt.is_some()),
@@ -658,6 +689,8 @@ struct PathCheck {
     /// The farthest any vertex strays from the straight line between its two ends
     /// (template-box units, 1024 per em).
     detour: f64,
+    /// The same per vertex.
+    detours: Vec<f64>,
 }
 
 impl PathCheck {
@@ -679,17 +712,56 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
     let mut check = PathCheck {
         folds_at: None,
         detour: 0.0,
+        detours: vec![0.0; mesh.source.len()],
     };
     for &t in &FOLD_CHECK {
         let pts = arap.at(t);
         if check.folds_at.is_none() && !inverted(&mesh.source, &pts, &mesh.tris).is_empty() {
             check.folds_at = Some(t);
         }
-        for ((p, a), b) in pts.iter().zip(&mesh.source).zip(&mesh.target) {
-            check.detour = check.detour.max((*p - a.lerp(*b, t)).hypot());
+        for (((p, a), b), d) in pts.iter().zip(&mesh.source).zip(&mesh.target).zip(&mut check.detours) {
+            *d = d.max((*p - a.lerp(*b, t)).hypot());
         }
     }
+    check.detour = check.detours.iter().copied().fold(0.0, f64::max);
     check
+}
+
+/// Takes the rings (strokes or contours) whose as-rigid-as-possible path swings more than
+/// [`MAX_DETOUR`] out of the interpolation: their triangles are left out, so their vertices
+/// move on straight lines (as [`Interpolator`] moves vertices in no triangle), and the rest
+/// is solved again, up to three rounds. Returns the mesh, its interpolator and check, and how
+/// many rings move straight; `None` if a ring still swings or nothing could be solved.
+fn straighten(mut mesh: Mesh) -> Option<(Mesh, Interpolator, PathCheck, usize)> {
+    let rings = mesh.rings.len().saturating_sub(1);
+    let ring_of = |v: u32, rings: &[usize]| rings.partition_point(|&s| s <= v as usize) - 1;
+    let mut straight = vec![false; rings];
+    for _ in 0..3 {
+        let arap = Interpolator::new(&mesh.source, &mesh.target, &mesh.tris).ok()?;
+        let check = check_path(&mesh, &arap);
+        if check.detour <= MAX_DETOUR {
+            let k = straight.iter().filter(|&&s| s).count();
+            return Some((mesh, arap, check, k));
+        }
+        let mut more = false;
+        for r in 0..rings {
+            let worst = check.detours[mesh.rings[r]..mesh.rings[r + 1]]
+                .iter()
+                .copied()
+                .fold(0.0, f64::max);
+            if worst > MAX_DETOUR && !straight[r] {
+                straight[r] = true;
+                more = true;
+            }
+        }
+        if !more {
+            return None;
+        }
+        let rings_at = mesh.rings.clone();
+        mesh.tris
+            .retain(|t| t.iter().all(|&v| !straight[ring_of(v, &rings_at)]));
+    }
+    None
 }
 
 fn empty_interpolator() -> Interpolator {
@@ -877,6 +949,8 @@ pub fn run_glyphs<'a, T: Send>(
         glyphs: per_glyph.len(),
         methods,
         fold_overs: per_glyph.iter().filter(|g| g.fold_over).count(),
+        straight_rings: per_glyph.iter().map(|g| g.straight).sum(),
+        straight_glyphs: per_glyph.iter().filter(|g| g.straight > 0).count(),
         with_warnings: per_glyph.iter().filter(|g| !g.warnings.is_empty()).count(),
         missing,
         mean_source_iou: mean(|g| g.source_iou),

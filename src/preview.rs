@@ -244,10 +244,16 @@ pub fn run_preview(
     Ok(sheet.report)
 }
 
-/// The page of `zimorph preview --html DIR`: the variable font `font_file` (a file name in
-/// the same folder) with a slider along its MRPH axis and sample text. The page's title
-/// reports whether the font loaded; `?v=N` sets the slider at load (for tests and links).
-pub fn html_page(font_file: &str, family: &str, sample: &str) -> String {
+/// The page of `zimorph preview --html DIR`: the variable font (embedded as a data URL, so the
+/// page works opened straight from disk, where browsers refuse to load a font file beside it)
+/// with a slider along its MRPH axis and sample text. The page's title reports whether the font
+/// loaded; `?v=N` sets the slider at load (for tests and links).
+pub fn html_page(font: &[u8], family: &str, sample: &str) -> String {
+    use base64::Engine;
+    let font_url = format!(
+        "data:font/ttf;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(font)
+    );
     let esc = |s: &str| {
         s.replace('&', "&amp;")
             .replace('<', "&lt;")
@@ -261,7 +267,7 @@ pub fn html_page(font_file: &str, family: &str, sample: &str) -> String {
 <meta charset="utf-8">
 <title>zimorph: loading</title>
 <style>
-@font-face {{ font-family: "zimorph-morph"; src: url("{font}") format("truetype"); }}
+@font-face {{ font-family: "zimorph-morph"; src: url("{font_url}") format("truetype"); }}
 body {{ font-family: sans-serif; margin: 2em; color: #222; background: #fff; }}
 #sample {{ font-family: "zimorph-morph"; font-size: 96px; line-height: 1.25;
           font-variation-settings: "MRPH" 0; word-break: break-all; }}
@@ -293,7 +299,6 @@ document.fonts.load('96px "zimorph-morph"', sample.textContent).then(faces => {{
 </body>
 </html>
 "#,
-        font = esc(font_file),
         family = esc(family),
         sample = esc(sample),
     )
@@ -333,7 +338,7 @@ pub fn run_html(
     opts.morph.charset = Charset::parse(&format!("chars:{list}"))?;
     let (font, report) = crate::variable::variable_font(&source, &target, &opts)?;
     let family = format!("{} → {}", source.info.family, target.info.family);
-    let page = html_page("morph-VF.ttf", &family, &list);
+    let page = html_page(&font, &family, &list);
     crate::atomic::write_atomic(&font_out, &font)?;
     crate::atomic::write_atomic(&page_out, page.as_bytes())?;
     Ok(report)
