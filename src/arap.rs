@@ -261,35 +261,6 @@ impl Interpolator {
         })
     }
 
-    /// The largest rotation of any triangle from source to target, in radians (after the
-    /// angles are made consistent). Glyphs of one character in two styles turn their strokes
-    /// by a few degrees; a much larger turn means the two meshes do not correspond, and the
-    /// interpolation would spin part of the glyph around.
-    pub fn max_rotation(&self) -> f64 {
-        self.angle.iter().fold(0.0, |m, a| m.max(a.abs()))
-    }
-
-    /// Per triangle, its rotation from source to target (radians, made consistent).
-    pub fn rotations(&self) -> &[f64] {
-        &self.angle
-    }
-
-    /// The area-weighted mean rotation (radians) of the triangles whose first vertex lies in
-    /// each vertex range `rings[i]..rings[i + 1]`; 0 for a ring without triangles.
-    pub fn ring_rotations(&self, rings: &[usize]) -> Vec<f64> {
-        let n = rings.len().saturating_sub(1);
-        let mut sum = vec![(0.0, 0.0); n];
-        for (t, a) in self.tris.iter().zip(&self.angle) {
-            let r = rings.partition_point(|&s| s <= t[0] as usize).saturating_sub(1);
-            if r < n && (t[1] as usize) < rings[r + 1] && (t[2] as usize) < rings[r + 1] && t[1] as usize >= rings[r] && t[2] as usize >= rings[r] {
-                let w = edges(&self.source, t).determinant().abs();
-                sum[r].0 += w * a;
-                sum[r].1 += w;
-            }
-        }
-        sum.iter().map(|&(a, w)| if w > 0.0 { a / w } else { 0.0 }).collect()
-    }
-
     /// The intermediate shape at `t` (0 = source, 1 = target).
     pub fn at(&self, t: f64) -> Vec<Point> {
         let n = self.source.len();

@@ -7,6 +7,7 @@ use crate::input::{Font, FontFile};
 use crate::template::Templates;
 use rayon::prelude::*;
 use std::path::Path;
+use std::fmt::Write as _;
 use std::time::Instant;
 
 /// Template figures: size, load time, union IoU against the Kaiti font they were drawn from, and
@@ -504,5 +505,59 @@ pub fn morph(
         mid / mean,
         points.iter().sum::<f64>() / points.len().max(1) as f64
     );
+    Ok(out)
+}
+
+/// `zimorph bench synthetic`: every GB2312 hanzi with a template (or the first `limit`) made
+/// into a synthetic style at each strength and decomposed; the share of characters whose every
+/// stroke is found (IoU ≥ 0.8 against the true stroke), mean per-stroke IoU, time per character,
+/// and the characters most often wrong.
+pub fn synthetic(limit: Option<usize>) -> Result<String> {
+    use crate::synthetic::{summarise, trial, Strength, Trial};
+    let templates = Templates::embedded()?;
+    let mut chars: Vec<char> = crate::charset::gb2312_hanzi()
+        .filter(|&c| templates.get(c).is_some())
+        .collect();
+    if let Some(n) = limit {
+        chars.truncate(n);
+    }
+    let params = crate::strokes::DecomposeParams::default();
+    let mut out = String::new();
+    let mut wrong: std::collections::BTreeMap<char, (usize, f64)> = Default::default();
+    for strength in Strength::ALL {
+        let start = Instant::now();
+        let trials: Vec<Trial> = chars
+            .par_iter()
+            .map(|&c| {
+                let t = templates.get(c).expect("filtered above");
+                trial(c, &t, strength, &params)
+            })
+            .collect();
+        let s = summarise(strength, &trials);
+        let _ = writeln!(
+            out,
+            "{:6}  {} characters: correct {:.2} %, mean stroke IoU {:.4}, {} not decomposed, {:.1} ms per character (CPU), {:.1} s wall",
+            strength.name(),
+            s.characters,
+            100.0 * s.correct,
+            s.mean_stroke_iou,
+            s.failed,
+            1000.0 * s.seconds_per_char,
+            start.elapsed().as_secs_f64()
+        );
+        for t in trials.iter().filter(|t| !t.correct()) {
+            let e = wrong.entry(t.ch).or_insert((0, 1.0));
+            e.0 += 1;
+            e.1 = e.1.min(t.worst().map_or(0.0, |w| w.1));
+        }
+    }
+    let mut worst: Vec<(char, (usize, f64))> = wrong.into_iter().collect();
+    worst.sort_by(|a, b| b.1 .0.cmp(&a.1 .0).then(a.1 .1.total_cmp(&b.1 .1)));
+    let list: Vec<String> = worst
+        .iter()
+        .take(20)
+        .map(|(c, (n, w))| format!("{c} ({n}×, worst stroke {w:.2})"))
+        .collect();
+    let _ = writeln!(out, "most often wrong: {}", list.join(", "));
     Ok(out)
 }

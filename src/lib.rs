@@ -33,6 +33,7 @@ pub mod placement;
 pub mod preview;
 pub mod skeleton;
 pub mod strokes;
+pub mod synthetic;
 pub mod template;
 pub mod template_build;
 pub mod triangulate;

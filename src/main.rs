@@ -264,6 +264,22 @@ enum BenchWhat {
         #[arg(short, long)]
         jobs: Option<usize>,
     },
+    /// Synthetic styles with known strokes (mild, medium, strong): share of characters whose
+    /// every stroke is found, mean stroke IoU, time per character, characters most often wrong.
+    Synthetic {
+        /// Only the first N hanzi.
+        #[arg(long)]
+        limit: Option<usize>,
+        /// Instead, draw these characters' synthetic glyphs and decompositions (with -o).
+        #[arg(long)]
+        draw: Option<String>,
+        /// Strength of the drawn styles: mild, medium or strong.
+        #[arg(long, default_value = "medium")]
+        strength: String,
+        /// Output SVG for --draw.
+        #[arg(short, long, default_value = "target/bench/synthetic.svg")]
+        output: PathBuf,
+    },
     /// Template size, load time, union IoU against AR PL KaitiM GB; build time with --data.
     Templates {
         /// The full AR PL KaitiM GB font (gkai00mp.ttf).
@@ -510,6 +526,35 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
                 zimorph::bench::morph(&source, &target, &charset, jobs)?
             );
         }
+        Command::Bench {
+            what:
+                BenchWhat::Synthetic {
+                    limit,
+                    draw,
+                    strength,
+                    output,
+                },
+        } => match draw {
+            None => print!("{}", zimorph::bench::synthetic(limit)?),
+            Some(chars) => {
+                use zimorph::synthetic::Strength;
+                let strength = Strength::ALL
+                    .into_iter()
+                    .find(|s| s.name() == strength)
+                    .ok_or_else(|| {
+                        zimorph::Error::Argument(format!(
+                            "--strength {strength}: use mild, medium or strong"
+                        ))
+                    })?;
+                let templates = zimorph::template::Templates::embedded()?;
+                let results = zimorph::synthetic::drawings(templates, &chars, strength);
+                zimorph::atomic::check_output(&output, &[])?;
+                zimorph::atomic::write_atomic(
+                    &output,
+                    zimorph::draw::decomposition_sheet(&results).as_bytes(),
+                )?;
+            }
+        },
         Command::Bench {
             what: BenchWhat::Templates { kaiti, data },
         } => {

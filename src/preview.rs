@@ -83,16 +83,16 @@ impl Sheet {
         })
     }
 
-    fn size(&self) -> (f64, f64) {
-        let w = LABEL + self.ts.len() as f64 * (FRAME + PAD) + PAD;
+    fn size(&self, left: f64) -> (f64, f64) {
+        let w = left + self.ts.len() as f64 * (FRAME + PAD) + PAD;
         let h = PAD + 24.0 + self.chars.len() as f64 * (FRAME + PAD);
         (w, h)
     }
 
-    /// Font units → pixels of the frame at (column, row).
-    fn frame_map(&self, col: usize, row: usize) -> Affine {
+    /// Font units → pixels of the frame at (column, row), frames starting `left` pixels in.
+    fn frame_map(&self, left: f64, col: usize, row: usize) -> Affine {
         let s = FRAME / (self.upem * 1.1);
-        let ox = LABEL + PAD + col as f64 * (FRAME + PAD) + 0.05 * FRAME;
+        let ox = left + PAD + col as f64 * (FRAME + PAD) + 0.05 * FRAME;
         let oy = PAD + 24.0 + row as f64 * (FRAME + PAD);
         Affine::new([s, 0.0, 0.0, -s, ox, oy + (self.ascent + 0.05 * self.upem) * s])
     }
@@ -109,7 +109,7 @@ impl Sheet {
 
     /// The sheet as SVG.
     pub fn svg(&self) -> String {
-        let (w, h) = self.size();
+        let (w, h) = self.size(LABEL);
         let mut svg = String::new();
         let _ = writeln!(
             svg,
@@ -133,7 +133,7 @@ impl Sheet {
                 self.label(row)
             );
             for (col, g) in frames.iter().enumerate() {
-                let m = self.frame_map(col, row);
+                let m = self.frame_map(LABEL, col, row);
                 let x = LABEL + PAD + col as f64 * (FRAME + PAD);
                 let _ = writeln!(
                     svg,
@@ -149,10 +149,11 @@ impl Sheet {
         svg
     }
 
-    /// The sheet as PNG (labels are in the SVG only).
+    /// The sheet as PNG: the frames only (labels and t are in the SVG; tiny-skia draws no
+    /// text).
     pub fn png(&self) -> Result<Vec<u8>> {
         use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Rect, Transform};
-        let (w, h) = self.size();
+        let (w, h) = self.size(0.0);
         let mut pixmap = Pixmap::new(w.ceil() as u32, h.ceil() as u32)
             .ok_or_else(|| Error::Build(format!("a {w}×{h} picture is too large")))?;
         pixmap.fill(tiny_skia::Color::WHITE);
@@ -163,7 +164,7 @@ impl Sheet {
         frame.set_color_rgba8(221, 221, 221, 255);
         for (row, frames) in self.glyphs.iter().enumerate() {
             for (col, g) in frames.iter().enumerate() {
-                let x = (LABEL + PAD + col as f64 * (FRAME + PAD)) as f32;
+                let x = (PAD + col as f64 * (FRAME + PAD)) as f32;
                 let y = (PAD + 24.0 + row as f64 * (FRAME + PAD)) as f32;
                 for r in [
                     Rect::from_xywh(x, y, FRAME as f32, 1.0),
@@ -177,7 +178,7 @@ impl Sheet {
                     pixmap.fill_rect(r, &frame, Transform::identity(), None);
                 }
                 let mut path = g.path.clone();
-                path.apply_affine(self.frame_map(col, row));
+                path.apply_affine(self.frame_map(0.0, col, row));
                 if let Some(p) = skia_path(&path) {
                     let mut pb = PathBuilder::new();
                     pb.push_path(&p);
