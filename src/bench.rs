@@ -524,7 +524,7 @@ pub fn synthetic(limit: Option<usize>) -> Result<String> {
     let params = crate::strokes::DecomposeParams::default();
     let mut out = String::new();
     let mut wrong: std::collections::BTreeMap<char, (usize, f64)> = Default::default();
-    for strength in Strength::ALL {
+    for strength in Strength::WITH_BASELINE {
         let start = Instant::now();
         let trials: Vec<Trial> = chars
             .par_iter()
@@ -545,10 +545,10 @@ pub fn synthetic(limit: Option<usize>) -> Result<String> {
             1000.0 * s.seconds_per_char,
             start.elapsed().as_secs_f64()
         );
-        for t in trials.iter().filter(|t| !t.correct()) {
+        for t in trials.iter().filter(|t| !t.correct() && t.strength != Strength::None) {
             let e = wrong.entry(t.ch).or_insert((0, 1.0));
             e.0 += 1;
-            e.1 = e.1.min(t.worst().map_or(0.0, |w| w.1));
+            e.1 = e.1.min(t.worst().map_or(0.0, |w| w.1.max(0.0)));
         }
     }
     let mut worst: Vec<(char, (usize, f64))> = wrong.into_iter().collect();

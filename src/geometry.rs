@@ -197,6 +197,32 @@ pub fn intersection_area(a: &[Polygon], b: &[Polygon]) -> f64 {
     shapes_area(&sa.overlay(&sb, OverlayRule::Intersect, FillRule::NonZero))
 }
 
+/// Area shared by the simple polygon `p` and the region `rings` (simple, non-overlapping
+/// contours, holes reversed — a union), without simplifying either first; contours whose
+/// bounding boxes miss `p`'s are skipped.
+pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
+    let bbox = |r: &[Point]| {
+        r.iter().fold(
+            (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+            |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
+        )
+    };
+    let (px0, py0, px1, py1) = bbox(p);
+    let near: Vec<Polygon> = rings
+        .iter()
+        .filter(|r| {
+            let (x0, y0, x1, y1) = bbox(r);
+            x0 <= px1 && px0 <= x1 && y0 <= py1 && py0 <= y1
+        })
+        .cloned()
+        .collect();
+    if near.is_empty() {
+        return 0.0;
+    }
+    let a = to_rings(std::slice::from_ref(&p.to_vec()));
+    shapes_area(&a.overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
+}
+
 /// Intersection over union of two filled regions, computed exactly with polygon booleans.
 /// Two empty regions count as identical (1.0).
 pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {

@@ -273,7 +273,7 @@ enum BenchWhat {
         /// Instead, draw these characters' synthetic glyphs and decompositions (with -o).
         #[arg(long)]
         draw: Option<String>,
-        /// Strength of the drawn styles: mild, medium or strong.
+        /// Strength of the drawn styles: none (the template itself), mild, medium or strong.
         #[arg(long, default_value = "medium")]
         strength: String,
         /// Output SVG for --draw.
@@ -538,12 +538,12 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             None => print!("{}", zimorph::bench::synthetic(limit)?),
             Some(chars) => {
                 use zimorph::synthetic::Strength;
-                let strength = Strength::ALL
+                let strength = Strength::WITH_BASELINE
                     .into_iter()
                     .find(|s| s.name() == strength)
                     .ok_or_else(|| {
                         zimorph::Error::Argument(format!(
-                            "--strength {strength}: use mild, medium or strong"
+                            "--strength {strength}: use none, mild, medium or strong"
                         ))
                     })?;
                 let templates = zimorph::template::Templates::embedded()?;

@@ -30,6 +30,21 @@ const MAX_MEDIAN_POINTS: usize = 110;
 /// A visible point is snapped only to outline within this distance (template units).
 const SNAP_DISTANCE: f64 = 40.0;
 
+/// A fitted stroke with more than this share of its area outside the glyph is not used as it
+/// is (see [`outside_share`]).
+const MAX_OUTSIDE: f64 = 0.12;
+
+/// The share of the simple, counter-clockwise polygon `p`'s area that lies outside the glyph
+/// `contours` (a union already, so neither side needs simplifying first).
+fn outside_share(p: &[Point], contours: &[Polygon]) -> f64 {
+    let area = signed_area(p);
+    if area <= 0.0 {
+        return 1.0;
+    }
+    let inside = crate::geometry::overlap_area(p, contours);
+    ((area - inside) / area).max(0.0)
+}
+
 /// Something a user should know about a decomposition.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -738,7 +753,11 @@ pub fn decompose(
         // Each candidate is judged with its hidden runs following the visible points at their
         // ends, as they will: judged with hidden parts where the field left them, a good fit
         // of the visible outline can seem to cross them.
-        let ok = |p: &[Point]| is_simple(p) && signed_area(p) > 0.0;
+        // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
+        // with much of its area outside has snapped across a counter or onto another stroke.
+        let ok = |p: &[Point]| {
+            is_simple(p) && signed_area(p) > 0.0 && outside_share(p, &outline.contours) <= MAX_OUTSIDE
+        };
         let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
             let followed = follow_hidden(c, &p, &st.visible);
             if ok(&followed) {
@@ -776,6 +795,9 @@ pub fn decompose(
             warnings.push(Warning::SelfIntersecting { stroke: s });
         }
         if !is_simple(&out) || signed_area(&out) <= 0.0 {
+            out = c.clone();
+        } else if !ok(&out) && ok(c) {
+            // Nothing fitted stays inside the glyph: the carried template stroke does.
             out = c.clone();
         }
         // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a

@@ -25,6 +25,8 @@ pub const CORRECT_IOU: f64 = 0.8;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Strength {
+    /// No change at all: the glyph is the union of the template strokes (a baseline).
+    None,
     Mild,
     Medium,
     Strong,
@@ -32,9 +34,13 @@ pub enum Strength {
 
 impl Strength {
     pub const ALL: [Strength; 3] = [Strength::Mild, Strength::Medium, Strength::Strong];
+    /// The baseline (no change) and the three strengths.
+    pub const WITH_BASELINE: [Strength; 4] =
+        [Strength::None, Strength::Mild, Strength::Medium, Strength::Strong];
 
     pub fn name(self) -> &'static str {
         match self {
+            Strength::None => "none",
             Strength::Mild => "mild",
             Strength::Medium => "medium",
             Strength::Strong => "strong",
@@ -44,12 +50,21 @@ impl Strength {
     /// The ranges the style's parameters are drawn from.
     pub fn params(self) -> StyleRanges {
         match self {
+            Strength::None => StyleRanges {
+                scale: 0.0,
+                shear: 0.0,
+                shift: 0.0,
+                warp: 0.0,
+                wavelength: 1000.0,
+                thicker: 0.0,
+                thinner: 0.0,
+            },
             Strength::Mild => StyleRanges {
                 scale: 0.05,
                 shear: 0.05,
                 shift: 20.0,
                 warp: 12.0,
-                wavelength: 700.0,
+                wavelength: 1000.0,
                 thicker: 6.0,
                 thinner: 3.0,
             },
@@ -58,7 +73,7 @@ impl Strength {
                 shear: 0.10,
                 shift: 40.0,
                 warp: 25.0,
-                wavelength: 600.0,
+                wavelength: 1000.0,
                 thicker: 12.0,
                 thinner: 6.0,
             },
@@ -67,7 +82,7 @@ impl Strength {
                 shear: 0.18,
                 shift: 60.0,
                 warp: 45.0,
-                wavelength: 500.0,
+                wavelength: 1000.0,
                 thicker: 25.0,
                 thinner: 10.0,
             },
@@ -84,9 +99,11 @@ pub struct StyleRanges {
     pub shear: f64,
     /// Largest offset of the whole character, each way.
     pub shift: f64,
-    /// Amplitude of the smooth displacement field.
+    /// Largest displacement of the smooth field (three waves of at most a third of it each).
     pub warp: f64,
-    /// Its shortest wavelength.
+    /// The waves' shortest wavelength: with it the field's gradient stays below
+    /// 2π·warp/wavelength (0.08, 0.16, 0.28 for mild, medium, strong), so the warp bends
+    /// strokes without folding or crushing them.
     pub wavelength: f64,
     /// Largest outward and inward offset of each stroke (weight change).
     pub thicker: f64,
@@ -150,7 +167,7 @@ impl Style {
                 (
                     Vec2::new(a.cos(), a.sin()),
                     Vec2::new(b.cos(), b.sin()),
-                    r.warp / 3f64.sqrt() * (0.5 + rng.next()),
+                    r.warp / 3.0 * (0.5 + 0.5 * rng.next()),
                     k,
                     rng.next() * std::f64::consts::TAU,
                 )

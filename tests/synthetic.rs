@@ -38,9 +38,9 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU) floors: measured mild 0.93 / 0.97, medium 0.85 / 0.96,
-    // strong 0.65 / 0.90 on this sample.
-    for (s, (correct, mean)) in figures.iter().zip([(0.90, 0.96), (0.80, 0.95), (0.58, 0.88)]) {
+    // (correct share, mean stroke IoU) floors: measured mild 0.941 / 0.971, medium 0.860 /
+    // 0.958, strong 0.683 / 0.896 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
+    for (s, (correct, mean)) in figures.iter().zip([(0.92, 0.96), (0.83, 0.95), (0.64, 0.88)]) {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
             "{}: correct {:.4} (floor {correct}), mean stroke IoU {:.4} (floor {mean})",
