@@ -30,21 +30,11 @@ enum Command {
         /// Write a JSON report: per glyph the method, fidelity, mesh repairs and warnings.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Characters to morph: gb2312, gb2312-hanzi, gb2312-symbols, chars:STRING or file:PATH.
-        #[arg(long, default_value = "gb2312")]
-        charset: String,
-        /// Worker threads (default: one per core). The output does not depend on it.
-        #[arg(short, long)]
-        jobs: Option<usize>,
         /// Family name of the output font (default: made from the inputs' names and t).
         #[arg(long)]
         family_name: Option<String>,
-        /// Fail (exit 2, nothing written) if any glyph would be a fallback instead of a morph.
-        #[arg(long)]
-        strict: bool,
-        /// No progress bar and no summary; errors only.
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: MorphArgs,
     },
     /// Morph two fonts at several t from one correspondence pass: one font per t, written
     /// into DIR as PREFIX-T.ttf (each the same bytes as `morph` at that t).
@@ -68,20 +58,11 @@ enum Command {
         /// Write a JSON report (one for the whole family).
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Characters to morph, as for morph.
-        #[arg(long, default_value = "gb2312")]
-        charset: String,
-        /// Worker threads (default: one per core).
-        #[arg(short, long)]
-        jobs: Option<usize>,
         /// Family name stem; each font is named "STEM T" (default: made from the inputs' names).
         #[arg(long)]
         family_name: Option<String>,
-        /// Fail if any glyph would be a fallback.
-        #[arg(long)]
-        strict: bool,
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: MorphArgs,
     },
     /// Make one TrueType variable font with a morph axis (MRPH, 0 = SOURCE … 100 = TARGET)
     /// whose every axis value follows the as-rigid-as-possible path within the tolerance.
@@ -103,20 +84,11 @@ enum Command {
         /// Write a JSON report: masters, deviation per axis value, and the morph's per-glyph report.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Characters to include, as for morph.
-        #[arg(long, default_value = "gb2312")]
-        charset: String,
-        /// Worker threads (default: one per core).
-        #[arg(short, long)]
-        jobs: Option<usize>,
         /// Family name (default: made from the inputs' names).
         #[arg(long)]
         family_name: Option<String>,
-        /// Fail if any glyph would be a fallback.
-        #[arg(long)]
-        strict: bool,
-        #[arg(short, long)]
-        quiet: bool,
+        #[command(flatten)]
+        common: MorphArgs,
     },
     /// Draw characters as rows of morph frames, source to target (SVG or PNG), or write a web
     /// page with the variable font and a slider (--html DIR).
@@ -200,6 +172,23 @@ enum Command {
         #[arg(long, default_value_t = 10)]
         worst: usize,
     },
+}
+
+/// The options `morph`, `family` and `variable` share.
+#[derive(clap::Args)]
+struct MorphArgs {
+    /// Characters to morph: gb2312, gb2312-hanzi, gb2312-symbols, chars:STRING or file:PATH.
+    #[arg(long, default_value = "gb2312")]
+    charset: String,
+    /// Worker threads (default: one per core). The output does not depend on it.
+    #[arg(short, long)]
+    jobs: Option<usize>,
+    /// Fail (exit 2, nothing written) if any glyph would be a fallback instead of a morph.
+    #[arg(long)]
+    strict: bool,
+    /// No progress bar and no summary; errors only.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -308,19 +297,16 @@ fn outcome(r: &zimorph::morph::MorphReport) -> Outcome {
 }
 
 fn morph_options(
-    charset: &str,
+    args: &MorphArgs,
     family_name: Option<String>,
-    jobs: Option<usize>,
-    strict: bool,
-    quiet: bool,
 ) -> zimorph::Result<zimorph::morph::MorphOptions> {
     use std::io::IsTerminal;
     Ok(zimorph::morph::MorphOptions {
-        charset: Charset::parse(charset)?,
+        charset: Charset::parse(&args.charset)?,
         family_name,
-        jobs,
-        progress: !quiet && std::io::stderr().is_terminal(),
-        strict,
+        jobs: args.jobs,
+        progress: !args.quiet && std::io::stderr().is_terminal(),
+        strict: args.strict,
     })
 }
 
@@ -332,13 +318,11 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             t,
             output,
             report,
-            charset,
-            jobs,
             family_name,
-            strict,
-            quiet,
+            common,
         } => {
-            let opts = morph_options(&charset, family_name, jobs, strict, quiet)?;
+            let quiet = common.quiet;
+            let opts = morph_options(&common, family_name)?;
             let r =
                 zimorph::morph::run_morph(&source, &target, t, &output, report.as_deref(), &opts)?;
             if !quiet {
@@ -354,18 +338,15 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             output,
             prefix,
             report,
-            charset,
-            jobs,
             family_name,
-            strict,
-            quiet,
+            common,
         } => {
+            let quiet = common.quiet;
             let ts = match steps {
                 Some(k) => zimorph::morph::family_ts(k)?,
                 None => t,
             };
-            let mut opts = morph_options(&charset, None, jobs, strict, quiet)?;
-            opts.family_name = family_name;
+            let opts = morph_options(&common, family_name)?;
             let (r, paths) = zimorph::morph::run_family(
                 &source,
                 &target,
@@ -390,14 +371,12 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             masters,
             tolerance,
             report,
-            charset,
-            jobs,
             family_name,
-            strict,
-            quiet,
+            common,
         } => {
+            let quiet = common.quiet;
             let opts = zimorph::variable::VariableOptions {
-                morph: morph_options(&charset, family_name, jobs, strict, quiet)?,
+                morph: morph_options(&common, family_name)?,
                 max_masters: masters,
                 tolerance,
             };

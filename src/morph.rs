@@ -121,6 +121,30 @@ pub struct GlyphReport {
     pub seconds: [f64; 5],
 }
 
+impl GlyphReport {
+    /// The report of a glyph not yet morphed (a fallback until a method succeeds); `read`
+    /// says whether the source and the target glyph could be read.
+    pub fn new(ch: char, read: (bool, bool)) -> GlyphReport {
+        GlyphReport {
+            ch,
+            code: format!("U+{:04X}", ch as u32),
+            method: Method::Fallback,
+            reason: None,
+            source_iou: None,
+            target_iou: None,
+            mesh: MeshReport::default(),
+            fold_over: false,
+            folds_at: None,
+            detour: 0.0,
+            straight: 0,
+            points: 0,
+            warnings: Vec::new(),
+            read,
+            seconds: [0.0; 5],
+        }
+    }
+}
+
 /// Names of the stages in [`GlyphReport::seconds`].
 pub const STAGES: [&str; 5] = [
     "read",
@@ -338,23 +362,7 @@ impl<'a> Morph<'a> {
                 p
             })
         };
-        let mut report = GlyphReport {
-            ch: out_ch,
-            code: format!("U+{:04X}", out_ch as u32),
-            method: Method::Fallback,
-            reason: None,
-            source_iou: None,
-            target_iou: None,
-            mesh: MeshReport::default(),
-            fold_over: false,
-            folds_at: None,
-            detour: 0.0,
-            straight: 0,
-            points: 0,
-            warnings: Vec::new(),
-            read: (gs.is_some(), gt.is_some()),
-            seconds: [0.0; 5],
-        };
+        let mut report = GlyphReport::new(out_ch, (gs.is_some(), gt.is_some()));
         let fallback = |report: &mut GlyphReport, reason: String| {
             report.method = Method::Fallback;
             report.reason = Some(reason);
@@ -615,21 +623,10 @@ impl<'a> Morph<'a> {
             })
             .collect::<Vec<_>>();
         let report = GlyphReport {
-            ch: s.out,
-            code: format!("U+{:04X}", s.out as u32),
-            method: Method::Fallback,
             reason: Some(reason),
-            source_iou: None,
-            target_iou: None,
-            mesh: MeshReport::default(),
-            fold_over: false,
-            folds_at: None,
-            detour: 0.0,
-            straight: 0,
             points: glyphs.first().map_or(0, |g| point_count(&g.path)),
             warnings,
-            read: (gs.is_some(), gt.is_some()),
-            seconds: [0.0; 5],
+            ..GlyphReport::new(s.out, (gs.is_some(), gt.is_some()))
         };
         (report, glyphs)
     }
