@@ -407,3 +407,42 @@ fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_f
         assert!(!none.exists(), "{args:?} made the folder");
     }
 }
+
+#[test]
+fn a_panic_inside_one_glyph_becomes_a_named_fallback_and_the_font_is_still_made() {
+    use zimorph::morph::run_glyphs;
+    let (fa, fb) = (
+        FontFile::open(font_path(KAI).to_str().unwrap()).unwrap(),
+        FontFile::open(font_path(HEI).to_str().unwrap()).unwrap(),
+    );
+    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+    let ts = [0.5];
+    let opts = options(Charset::parse("chars:永国字").unwrap());
+    let hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(|_| {}));
+    let run = run_glyphs(
+        &source,
+        &target,
+        &ts,
+        &opts,
+        |m, s| {
+            if s.out == '国' {
+                panic!("injected failure");
+            }
+            m.glyph(s.out, s.source, s.target, &ts)
+        },
+        |m, s, why| m.fallback_glyph(s, &ts, why),
+    );
+    std::panic::set_hook(hook);
+    let run = run.unwrap();
+    let by_char = |c: char| run.report.per_glyph.iter().find(|g| g.ch == c).unwrap();
+    let g = by_char('国');
+    assert_eq!(g.method, Method::Fallback);
+    let reason = g.reason.as_deref().unwrap();
+    assert!(reason.contains("internal error") && reason.contains("injected failure"), "{reason}");
+    // The fallback glyph is the source's at t = 0.5, and the others are morphed as usual.
+    let k = run.slots.iter().position(|s| s.out == '国').unwrap();
+    assert!(!run.items[k][0].path.elements().is_empty());
+    assert_eq!(by_char('永').method, Method::Stroke);
+    assert_eq!(by_char('字').method, Method::Stroke);
+}
