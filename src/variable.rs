@@ -524,10 +524,13 @@ fn infer_deltas(coords: &[Point], deltas: &[GlyphDelta], ends: &[usize]) -> Vec<
 
 impl VarGlyph {
     /// A glyph whose mesh moves along the ARAP path.
-    fn moving(morph: &Morph, p: &Prepared, opts: &VariableOptions) -> VarGlyph {
-        let Shape::Mesh { mesh, arap } = &p.shape else {
-            unreachable!("moving() is called on meshes only")
-        };
+    fn moving(
+        morph: &Morph,
+        p: &Prepared,
+        mesh: &crate::mesh::Mesh,
+        arap: &crate::arap::Interpolator,
+        opts: &VariableOptions,
+    ) -> VarGlyph {
         let metrics = p.metrics_at(0.0);
         if mesh.source.is_empty() {
             let masters = [
@@ -663,7 +666,7 @@ impl VarGlyph {
         let mut p = morph.prepare(s.out, s.source, s.target);
         let clock = Instant::now();
         let g = match &p.shape {
-            Shape::Mesh { .. } => VarGlyph::moving(morph, &p, opts),
+            Shape::Mesh { mesh, arap } => VarGlyph::moving(morph, &p, mesh, arap, opts),
             Shape::Endpoints(a, b) => VarGlyph::switching(
                 a.as_ref(),
                 b.as_ref(),
