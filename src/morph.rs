@@ -331,6 +331,35 @@ impl<'a> Morph<'a> {
     }
 
     pub(crate) fn prepare(&self, out_ch: char, src_ch: Option<char>, tgt_ch: Option<char>) -> Prepared {
+        self.prepare_or_fall_back(out_ch, src_ch, tgt_ch, None)
+    }
+
+    /// The fallback of a slot whose pipeline failed (`reason` says how): its endpoint glyphs,
+    /// read again without any morphing machinery. Should even reading panic, the glyph is
+    /// left empty, with the reason.
+    pub(crate) fn fallback_prepared(&self, s: &Slot, reason: String) -> Prepared {
+        let again = || self.prepare_or_fall_back(s.out, s.source, s.target, Some(reason.clone()));
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(again)).unwrap_or_else(|_| {
+            let mut report = GlyphReport::new(s.out, (false, false));
+            report.reason = Some(reason);
+            Prepared {
+                shape: Shape::Endpoints(None, None),
+                advance: (0.0, 0.0),
+                vertical: None,
+                report,
+            }
+        })
+    }
+
+    /// [`Morph::prepare`]; with `fall_back`, no mesh is tried and the glyph is the fallback
+    /// for that reason.
+    fn prepare_or_fall_back(
+        &self,
+        out_ch: char,
+        src_ch: Option<char>,
+        tgt_ch: Option<char>,
+        fall_back: Option<String>,
+    ) -> Prepared {
         let clock = Instant::now();
         let mut seconds = [0.0; 5];
         let mut warnings = Vec::new();
@@ -369,6 +398,7 @@ impl<'a> Morph<'a> {
             Shape::Endpoints(in_box(&gs, &self.source), in_box(&gt, &self.target))
         };
         let shape = match (&gs, &gt) {
+            _ if fall_back.is_some() => fallback(&mut report, fall_back.unwrap_or_default()),
             (None, None) => fallback(&mut report, "in neither font".into()),
             (Some(_), None) => fallback(&mut report, "only in the source font".into()),
             (None, Some(_)) => fallback(&mut report, "only in the target font".into()),
@@ -581,7 +611,11 @@ impl<'a> Morph<'a> {
         tgt_ch: Option<char>,
         ts: &[f64],
     ) -> (GlyphReport, Vec<OutGlyph>) {
-        let mut p = self.prepare(out_ch, src_ch, tgt_ch);
+        self.evaluate(self.prepare(out_ch, src_ch, tgt_ch), ts)
+    }
+
+    /// A prepared glyph at every t of `ts`, with its report.
+    fn evaluate(&self, mut p: Prepared, ts: &[f64]) -> (GlyphReport, Vec<OutGlyph>) {
         let clock = Instant::now();
         let glyphs: Vec<OutGlyph> = ts
             .iter()
@@ -599,36 +633,9 @@ impl<'a> Morph<'a> {
         (p.report, glyphs)
     }
 
-    /// The fallback glyph of a slot at every t of `ts`, without any morphing machinery (used
-    /// when that machinery failed).
+    /// The fallback glyph of a slot at every t of `ts` (see [`Morph::fallback_prepared`]).
     pub fn fallback_glyph(&self, s: &Slot, ts: &[f64], reason: String) -> (GlyphReport, Vec<OutGlyph>) {
-        let mut warnings = Vec::new();
-        let read = |side: &Side, ch: Option<char>, w: &mut Vec<String>| {
-            std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| read(side, ch, w)))
-                .ok()
-                .flatten()
-        };
-        let gs = read(&self.source, s.source, &mut warnings);
-        let gt = read(&self.target, s.target, &mut warnings);
-        let glyphs = ts
-            .iter()
-            .map(|&t| {
-                let pick = if t <= 0.5 {
-                    gs.as_ref().map(|g| (g, &self.source)).or(gt.as_ref().map(|g| (g, &self.target)))
-                } else {
-                    gt.as_ref().map(|g| (g, &self.target)).or(gs.as_ref().map(|g| (g, &self.source)))
-                };
-                pick.map(|(g, side)| OutGlyph::from(g.clone()).scaled(side.scale))
-                    .unwrap_or_default()
-            })
-            .collect::<Vec<_>>();
-        let report = GlyphReport {
-            reason: Some(reason),
-            points: glyphs.first().map_or(0, |g| point_count(&g.path)),
-            warnings,
-            ..GlyphReport::new(s.out, (gs.is_some(), gt.is_some()))
-        };
-        (report, glyphs)
+        self.evaluate(self.fallback_prepared(s, reason), ts)
     }
 
     /// Font-wide values at `t`: the metrics of the two fonts interpolated, names and
@@ -683,11 +690,11 @@ impl<'a> Morph<'a> {
 struct PathCheck {
     /// The first t at which a triangle is inverted.
     folds_at: Option<f64>,
-    /// The farthest any vertex strays from the straight line between its two ends
+    /// Per vertex, the farthest it strays from the straight line between its two ends
     /// (template-box units, 1024 per em).
-    detour: f64,
-    /// The same per vertex.
     detours: Vec<f64>,
+    /// The largest of `detours`.
+    detour: f64,
 }
 
 impl PathCheck {

@@ -663,7 +663,15 @@ impl VarGlyph {
 
     /// The variable glyph of one slot.
     fn make(morph: &Morph, s: &Slot, opts: &VariableOptions) -> (GlyphReport, VarGlyph) {
-        let mut p = morph.prepare(s.out, s.source, s.target);
+        VarGlyph::from_prepared(morph, morph.prepare(s.out, s.source, s.target), opts)
+    }
+
+    /// The fallback of a slot whose pipeline failed: the endpoint outlines, switching at 50.
+    fn after_panic(morph: &Morph, s: &Slot, why: String, opts: &VariableOptions) -> (GlyphReport, VarGlyph) {
+        VarGlyph::from_prepared(morph, morph.fallback_prepared(s, why), opts)
+    }
+
+    fn from_prepared(morph: &Morph, mut p: Prepared, opts: &VariableOptions) -> (GlyphReport, VarGlyph) {
         let clock = Instant::now();
         let g = match &p.shape {
             Shape::Mesh { mesh, arap } => VarGlyph::moving(morph, &p, mesh, arap, opts),
@@ -677,26 +685,6 @@ impl VarGlyph {
         p.report.points = g.glyph.as_ref().map_or(0, |g| g.contours.iter().map(|c| c.len()).sum());
         p.report.seconds[4] = clock.elapsed().as_secs_f64();
         (p.report, g)
-    }
-
-    /// The fallback of a slot whose pipeline failed: the endpoint outlines, switching at 50.
-    fn after_panic(morph: &Morph, s: &Slot, why: String) -> (GlyphReport, VarGlyph) {
-        let (report, ends) = morph.fallback_glyph(s, &[0.0, 1.0], why);
-        let lerp = |a: f64, b: f64, t: f64| (a + (b - a) * t).round();
-        let metrics = |t: f64| Metrics {
-            advance: lerp(ends[0].advance as f64, ends[1].advance as f64, t) as u16,
-            vertical: ends[0].vertical.zip(ends[1].vertical).map(|(a, b)| {
-                (lerp(a.0 as f64, b.0 as f64, t) as u16, lerp(a.1 as f64, b.1 as f64, t) as i16)
-            }),
-        };
-        let to_box = |g: &crate::output::OutGlyph, t: f64| {
-            let mut path = g.path.clone();
-            path.apply_affine(morph.to_out(t).inverse());
-            path
-        };
-        let (a, b) = (to_box(&ends[0], 0.0), to_box(&ends[1], 1.0));
-        let g = VarGlyph::switching(Some(&a), Some(&b), |t| morph.to_out(t), metrics);
-        (report, g)
     }
 }
 
@@ -725,7 +713,7 @@ pub fn variable_font<'a>(
         &[0.0, 1.0],
         &opts.morph,
         |m, s| VarGlyph::make(m, s, opts),
-        VarGlyph::after_panic,
+        |m, s, why| VarGlyph::after_panic(m, s, why, opts),
     )?;
     let family = opts
         .morph
