@@ -344,18 +344,7 @@ fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_f
         let member = fam.join(format!("morph-{t}.ttf"));
         assert_font_valid(&member);
         let single = dir.join(format!("single-{t}.ttf"));
-        let run = zimorph(&[
-            "morph",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "-t",
-            t,
-            "-o",
-            single.to_str().unwrap(),
-            "--charset",
-            charset,
-            "-q",
-        ]);
+        let run = morph_cli(&a, &b, t, &single, charset, &["-q"]);
         assert!(wrote(&run));
         assert!(
             std::fs::read(&member).unwrap() == std::fs::read(&single).unwrap(),
@@ -365,36 +354,13 @@ fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_f
     // --strict: the fallback makes it a failure, and nothing is written.
     let strict = dir.join("strict.ttf");
     let _ = std::fs::remove_file(&strict);
-    let run = zimorph(&[
-        "morph",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "-t",
-        "0.5",
-        "-o",
-        strict.to_str().unwrap(),
-        "--charset",
-        charset,
-        "--strict",
-    ]);
+    let run = morph_cli(&a, &b, "0.5", &strict, charset, &["--strict"]);
     assert_eq!(run.status.code(), Some(2));
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("--strict") && err.contains("⒈"), "{err}");
     assert!(!strict.exists());
     // Without the fallback glyph, exit 0.
-    let run = zimorph(&[
-        "morph",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "-t",
-        "0.5",
-        "-o",
-        strict.to_str().unwrap(),
-        "--charset",
-        "chars:永国",
-        "--strict",
-        "-q",
-    ]);
+    let run = morph_cli(&a, &b, "0.5", &strict, "chars:永国", &["--strict", "-q"]);
     assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
     // A family needs at least two steps; a t outside 0..1 is refused before any folder is made.
     let none = dir.join("none");

@@ -64,18 +64,7 @@ fn the_variable_font_is_valid_and_its_axis_follows_the_morph() {
     // The static morphs the axis must reproduce.
     for t in ["0", "0.5", "1"] {
         let out = dir.join(format!("morph-{t}.ttf"));
-        let run = zimorph(&[
-            "morph",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "-t",
-            t,
-            "-o",
-            out.to_str().unwrap(),
-            "--charset",
-            &charset_arg,
-            "-q",
-        ]);
+        let run = morph_cli(&a, &b, t, &out, &charset_arg, &["-q"]);
         assert!(matches!(run.status.code(), Some(0) | Some(3)));
     }
     let out = Command::new(python())

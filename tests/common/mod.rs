@@ -93,3 +93,20 @@ pub fn assert_font_valid(path: &Path) -> serde_json::Value {
     );
     v
 }
+
+/// `zimorph morph A B -t T -o OUT --charset CHARSET`, then `extra`.
+pub fn morph_cli(a: &Path, b: &Path, t: &str, out: &Path, charset: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "morph",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "-t",
+        t,
+        "-o",
+        out.to_str().unwrap(),
+        "--charset",
+        charset,
+    ];
+    args.extend(extra);
+    zimorph(&args)
+}
