@@ -6,8 +6,8 @@ use crate::geometry::{flatten, iou, Polygon};
 use crate::input::{Font, FontFile};
 use crate::template::Templates;
 use rayon::prelude::*;
-use std::path::Path;
 use std::fmt::Write as _;
+use std::path::Path;
 use std::time::Instant;
 
 /// Template figures: size, load time, union IoU against the Kaiti font they were drawn from, and
@@ -113,6 +113,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     let mut stage = [0.0f64; 5];
     let mut stroke_ious = Vec::new();
     let mut worst: Vec<(f64, char)> = Vec::new();
+    let mut iterations = [0usize; 2];
     // In chunks, so that only a chunk's full results (outlines, skeletons) are held at once.
     for chunk in chars.chunks(256) {
         let results = crate::decompose::decompose_chars(
@@ -130,6 +131,9 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                     worst.push((d.iou, r.ch));
                     for (k, t) in d.timings.iter().enumerate() {
                         stage[k + 1] += t;
+                    }
+                    for (sum, n) in iterations.iter_mut().zip(d.iterations) {
+                        *sum += n;
                     }
                     if !d.warnings.is_empty() {
                         warned += 1;
@@ -203,6 +207,11 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         stage[2],
         stage[3],
         stage[4]
+    );
+    out += &format!(
+        "CPD iterations per glyph, mean: affine {:.1}, non-rigid {:.1}\n",
+        iterations[0] as f64 / ious.len().max(1) as f64,
+        iterations[1] as f64 / ious.len().max(1) as f64
     );
     out += &format!(
         "worst: {}\n",
@@ -545,7 +554,10 @@ pub fn synthetic(limit: Option<usize>) -> Result<String> {
             1000.0 * s.seconds_per_char,
             start.elapsed().as_secs_f64()
         );
-        for t in trials.iter().filter(|t| !t.correct() && t.strength != Strength::None) {
+        for t in trials
+            .iter()
+            .filter(|t| !t.correct() && t.strength != Strength::None)
+        {
             let e = wrong.entry(t.ch).or_insert((0, 1.0));
             e.0 += 1;
             e.1 = e.1.min(t.worst().map_or(0.0, |w| w.1.max(0.0)));

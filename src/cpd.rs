@@ -122,8 +122,11 @@ fn normalise(x: &[Point], y: &[Point]) -> (Vec2, f64, Vec<Vec2>, Vec<Vec2>) {
     let c = x.iter().fold(Vec2::ZERO, |a, p| a + p.to_vec2()) / n;
     let var = x.iter().map(|p| (p.to_vec2() - c).hypot2()).sum::<f64>() / n;
     let s = var.sqrt().max(1e-9);
-    let frame = |v: &[Point]| v.iter().map(|p| (p.to_vec2() - c) / s).collect();
-    (c, s, frame(x), frame(y))
+    let frame = |v: &[Point]| -> Vec<Vec2> { v.iter().map(|p| (p.to_vec2() - c) / s).collect() };
+    // X's order means nothing to the registration; sorted by x, the E-step can skip far pairs.
+    let mut xs = frame(x);
+    xs.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    (c, s, xs, frame(y))
 }
 
 impl CpdStats {
@@ -159,29 +162,16 @@ pub fn fast_exp(x: f64) -> f64 {
     f64::from_bits((n.wrapping_add(1023) as u64) << 52) * p
 }
 
-/// Responsibilities (E-step), dense: P is M×N row-major (row m: the posterior of centroid m for
-/// every x_n), with P1 (row sums), Pt1 (column sums) and the negative log-likelihood.
+/// What the M-steps need of the responsibilities P (M×N, row m: the posterior of centroid m
+/// for every x_n): P1 (row sums), Pt1 (column sums), the rows of P·X, and the negative
+/// log-likelihood. P itself is not kept.
 struct Posterior {
-    p: Vec<f64>,
-    n: usize,
     p1: Vec<f64>,
     pt1: Vec<f64>,
+    /// Row m of P·X: Σ_n P[m,n]·x_n.
+    px: Vec<Vec2>,
     np: f64,
     objective: f64,
-}
-
-impl Posterior {
-    fn row(&self, m: usize) -> &[f64] {
-        &self.p[m * self.n..(m + 1) * self.n]
-    }
-
-    /// Row m of P·X: Σ_n P[m,n]·x_n.
-    fn px(&self, m: usize, x: &[Vec2]) -> Vec2 {
-        self.row(m)
-            .iter()
-            .zip(x)
-            .fold(Vec2::ZERO, |acc, (p, x)| acc + *x * *p)
-    }
 }
 
 /// The EM loop both registrations share. Each iteration runs the E-step on the moved points,
@@ -225,45 +215,76 @@ fn em(
     stats
 }
 
+/// The E-step (paper eq. 7). `x` must be sorted by its x coordinate ([`normalise`] does it):
+/// a centroid's Gaussian is then evaluated only over the run of X within the cutoff in x,
+/// found by binary search, which once σ has shrunk is a small part of X.
 fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64) -> Posterior {
     let (n, m) = (x.len(), ty.len());
+    debug_assert!(x.windows(2).all(|p| p[0].x <= p[1].x));
     let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
     let k = -0.5 / sigma2;
     let cutoff = 30.0 * sigma2; // below exp(−15)
-    let mut p = vec![0.0; m * n];
+    let reach = cutoff.sqrt();
+    // Unnormalised Gaussians, row by row: row m covers columns start[m].. of X, its values at
+    // g[offset[m]..offset[m + 1]].
+    let mut start = Vec::with_capacity(m);
+    let mut offset = Vec::with_capacity(m + 1);
+    offset.push(0);
+    let mut g = Vec::new();
     let mut denom = vec![c; n];
-    for (i, ym) in ty.iter().enumerate() {
-        let row = &mut p[i * n..(i + 1) * n];
-        for (j, xn) in x.iter().enumerate() {
-            let d2 = (*xn - *ym).hypot2();
-            if d2 < cutoff {
-                let g = fast_exp(k * d2);
-                row[j] = g;
-                denom[j] += g;
-            }
+    // X's coordinates apart, and each row's values written into a slice sized beforehand,
+    // with the cutoff as a select rather than a branch, so that the loop vectorises.
+    let xx: Vec<f64> = x.iter().map(|v| v.x).collect();
+    let xy: Vec<f64> = x.iter().map(|v| v.y).collect();
+    for ym in ty {
+        let lo = xx.partition_point(|&v| v < ym.x - reach);
+        let hi = xx.partition_point(|&v| v <= ym.x + reach);
+        start.push(lo);
+        let off = g.len();
+        g.resize(off + hi - lo, 0.0);
+        for (((v, d), &px), &py) in g[off..]
+            .iter_mut()
+            .zip(&mut denom[lo..hi])
+            .zip(&xx[lo..hi])
+            .zip(&xy[lo..hi])
+        {
+            let (dx, dy) = (px - ym.x, py - ym.y);
+            let d2 = dx * dx + dy * dy;
+            let e = fast_exp((k * d2).max(-700.0));
+            *v = if d2 < cutoff { e } else { 0.0 };
+            *d += *v;
         }
+        offset.push(g.len());
     }
     let inv: Vec<f64> = denom.iter().map(|d| 1.0 / d).collect();
     let mut p1 = vec![0.0; m];
     let mut pt1 = vec![0.0; n];
+    let mut px = vec![Vec2::ZERO; m];
     for i in 0..m {
-        let row = &mut p[i * n..(i + 1) * n];
-        let mut s = 0.0;
-        for j in 0..n {
-            let v = row[j] * inv[j];
-            row[j] = v;
-            s += v;
-            pt1[j] += v;
+        let lo = start[i];
+        let row = &g[offset[i]..offset[i + 1]];
+        let cols = lo..lo + row.len();
+        let (mut s, mut sx) = (0.0, Vec2::ZERO);
+        for (((v, iv), t), xn) in row
+            .iter()
+            .zip(&inv[cols.clone()])
+            .zip(&mut pt1[cols.clone()])
+            .zip(&x[cols])
+        {
+            let p = v * iv;
+            s += p;
+            *t += p;
+            sx += *xn * p;
         }
         p1[i] = s;
+        px[i] = sx;
     }
     let objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
     let np = p1.iter().sum::<f64>();
     Posterior {
-        p,
-        n,
         p1,
         pt1,
+        px,
         np,
         objective,
     }
@@ -307,7 +328,7 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
         let mut yy = Matrix2::zeros(); // Ŷᵀd(P1)Ŷ
         for (i, y) in ys.iter().enumerate() {
             let yh = *y - mu_y;
-            let px = post.px(i, &xs) - mu_x * post.p1[i];
+            let px = post.px[i] - mu_x * post.p1[i];
             a += Matrix2::new(px.x * yh.x, px.x * yh.y, px.y * yh.x, px.y * yh.y);
             yy += Matrix2::new(yh.x * yh.x, yh.x * yh.y, yh.y * yh.x, yh.y * yh.y) * post.p1[i];
         }
@@ -369,7 +390,7 @@ pub fn nonrigid(
         // R = d(P1)⁻¹PX − Y. Multiplied through by D, (D·G + s)W = PX − D·Y; with G ≈ QΛQᵀ and
         // Woodbury, W = (1/s)[R' − D·Q(Λ⁻¹·s + QᵀD Q)⁻¹QᵀR'], R' = PX − D·Y.
         let sl = params.lambda * sigma2;
-        let pxs: Vec<Vec2> = (0..m).map(|i| post.px(i, &xs)).collect();
+        let pxs = &post.px;
         let r = DMatrix::from_fn(m, 2, |i, c| {
             let d = pxs[i] - ys[i] * post.p1[i];
             if c == 0 {

@@ -203,7 +203,12 @@ pub fn intersection_area(a: &[Polygon], b: &[Polygon]) -> f64 {
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let bbox = |r: &[Point]| {
         r.iter().fold(
-            (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY),
+            (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ),
             |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
         )
     };

@@ -413,7 +413,11 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
                 opts.morph.jobs = jobs;
                 let r = zimorph::preview::run_html(&source, &target, &chars, dir, &opts)?;
                 if !quiet {
-                    eprintln!("wrote {}/index.html and morph-VF.ttf: {}", dir.display(), r.summary());
+                    eprintln!(
+                        "wrote {}/index.html and morph-VF.ttf: {}",
+                        dir.display(),
+                        r.summary()
+                    );
                 }
             }
         }

@@ -330,7 +330,12 @@ impl<'a> Morph<'a> {
         lerp_affine(self.source.to_out, self.target.to_out, t)
     }
 
-    pub(crate) fn prepare(&self, out_ch: char, src_ch: Option<char>, tgt_ch: Option<char>) -> Prepared {
+    pub(crate) fn prepare(
+        &self,
+        out_ch: char,
+        src_ch: Option<char>,
+        tgt_ch: Option<char>,
+    ) -> Prepared {
         self.prepare_or_fall_back(out_ch, src_ch, tgt_ch, None)
     }
 
@@ -488,7 +493,9 @@ impl<'a> Morph<'a> {
                             // apart.
                             let clock = Instant::now();
                             let mut check = check_path(&mesh, &arap);
-                            if !check.clean() && mesh.report.dropped_links < template.connections.len() {
+                            if !check.clean()
+                                && mesh.report.dropped_links < template.connections.len()
+                            {
                                 if let Ok((m, a)) = build(false) {
                                     let c = check_path(&m, &a);
                                     if c.clean() {
@@ -502,7 +509,8 @@ impl<'a> Morph<'a> {
                             }
                             // Strokes that still swing move on straight lines.
                             if check.detour > MAX_DETOUR {
-                                let unlinked = stroke_mesh(&template, &ds.strokes, &dt.strokes, false);
+                                let unlinked =
+                                    stroke_mesh(&template, &ds.strokes, &dt.strokes, false);
                                 if let Some((m, a, c, k)) = straighten(unlinked) {
                                     report.warnings.push(format!(
                                         "{k} stroke(s) move on straight lines: their as-rigid-as-possible path swings (their points do not correspond)"
@@ -634,7 +642,12 @@ impl<'a> Morph<'a> {
     }
 
     /// The fallback glyph of a slot at every t of `ts` (see [`Morph::fallback_prepared`]).
-    pub fn fallback_glyph(&self, s: &Slot, ts: &[f64], reason: String) -> (GlyphReport, Vec<OutGlyph>) {
+    pub fn fallback_glyph(
+        &self,
+        s: &Slot,
+        ts: &[f64],
+        reason: String,
+    ) -> (GlyphReport, Vec<OutGlyph>) {
         self.evaluate(self.fallback_prepared(s, reason), ts)
     }
 
@@ -723,7 +736,12 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
         if check.folds_at.is_none() && !inverted(&mesh.source, &pts, &mesh.tris).is_empty() {
             check.folds_at = Some(t);
         }
-        for (((p, a), b), d) in pts.iter().zip(&mesh.source).zip(&mesh.target).zip(&mut check.detours) {
+        for (((p, a), b), d) in pts
+            .iter()
+            .zip(&mesh.source)
+            .zip(&mesh.target)
+            .zip(&mut check.detours)
+        {
             *d = d.max((*p - a.lerp(*b, t)).hypot());
         }
     }
@@ -867,15 +885,20 @@ pub fn run_glyphs<'a, T: Send>(
             .par_iter()
             .map(|s| {
                 let run = || work(&morph, s);
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run))
-                    .unwrap_or_else(|payload| {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).unwrap_or_else(
+                    |payload| {
                         let what = payload
                             .downcast_ref::<&str>()
                             .map(|s| s.to_string())
                             .or_else(|| payload.downcast_ref::<String>().cloned())
                             .unwrap_or_else(|| "unknown".into());
-                        on_panic(&morph, s, format!("internal error (please report it): {what}"))
-                    });
+                        on_panic(
+                            &morph,
+                            s,
+                            format!("internal error (please report it): {what}"),
+                        )
+                    },
+                );
                 bar.inc(1);
                 r
             })
@@ -979,7 +1002,13 @@ pub fn run_glyphs<'a, T: Send>(
 
 /// The family name of the font at `t`: `opts.family_name` when one t is made, "STEM T" with
 /// several, else made from the inputs' names.
-pub fn family_name(opts: &MorphOptions, source: &Font, target: &Font, t: f64, several: bool) -> String {
+pub fn family_name(
+    opts: &MorphOptions,
+    source: &Font,
+    target: &Font,
+    t: f64,
+    several: bool,
+) -> String {
     match &opts.family_name {
         Some(name) if !several => name.clone(),
         Some(stem) => format!("{stem} {}", t_label(t)),
@@ -1054,7 +1083,14 @@ pub fn run_morph(
     report_path: Option<&Path>,
     opts: &MorphOptions,
 ) -> Result<MorphReport> {
-    run_static(source_arg, target_arg, &[t], &[out.to_path_buf()], report_path, opts)
+    run_static(
+        source_arg,
+        target_arg,
+        &[t],
+        &[out.to_path_buf()],
+        report_path,
+        opts,
+    )
 }
 
 /// The t of a family of `steps` fonts, evenly spaced from 0 to 1.
@@ -1131,7 +1167,11 @@ pub fn run_job<R: serde::Serialize>(
 ) -> Result<R> {
     let sf = FontFile::open(source_arg)?;
     let tf = FontFile::open(target_arg)?;
-    let outputs: Vec<&Path> = outs.iter().map(|p| p.as_path()).chain(report_path).collect();
+    let outputs: Vec<&Path> = outs
+        .iter()
+        .map(|p| p.as_path())
+        .chain(report_path)
+        .collect();
     atomic::check_outputs(&outputs, &[&sf.spec.path, &tf.spec.path])?;
     let source = Font::parse(&sf)?;
     let target = Font::parse(&tf)?;

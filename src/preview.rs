@@ -94,7 +94,14 @@ impl Sheet {
         let s = FRAME / (self.upem * 1.1);
         let ox = left + PAD + col as f64 * (FRAME + PAD) + 0.05 * FRAME;
         let oy = PAD + 24.0 + row as f64 * (FRAME + PAD);
-        Affine::new([s, 0.0, 0.0, -s, ox, oy + (self.ascent + 0.05 * self.upem) * s])
+        Affine::new([
+            s,
+            0.0,
+            0.0,
+            -s,
+            ox,
+            oy + (self.ascent + 0.05 * self.upem) * s,
+        ])
     }
 
     fn label(&self, row: usize) -> String {
@@ -202,9 +209,7 @@ fn skia_path(path: &BezPath) -> Option<tiny_skia::Path> {
             PathEl::MoveTo(p) => pb.move_to(f(p.x), f(p.y)),
             PathEl::LineTo(p) => pb.line_to(f(p.x), f(p.y)),
             PathEl::QuadTo(a, p) => pb.quad_to(f(a.x), f(a.y), f(p.x), f(p.y)),
-            PathEl::CurveTo(a, b, p) => {
-                pb.cubic_to(f(a.x), f(a.y), f(b.x), f(b.y), f(p.x), f(p.y))
-            }
+            PathEl::CurveTo(a, b, p) => pb.cubic_to(f(a.x), f(a.y), f(b.x), f(b.y), f(p.x), f(p.y)),
             PathEl::ClosePath => pb.close(),
         }
     }

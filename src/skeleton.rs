@@ -10,7 +10,7 @@
 use crate::outline::Outline;
 use crate::triangulate::triangulate_rings;
 use kurbo::{Point, Vec2};
-use rustc_hash::{FxHashMap as HashMap, FxHashSet as HashSet};
+use rustc_hash::FxHashSet as HashSet;
 
 /// Outline sample spacing for the triangulation, template units.
 pub const OUTLINE_STEP: f64 = 6.0;
@@ -70,200 +70,200 @@ fn key(a: u32, b: u32) -> (u32, u32) {
 }
 
 /// Chordal axis of a triangulated region.
+///
+/// The graph's nodes are the internal edges' midpoints and the junction and terminal
+/// triangles' centres, numbered densely (edges first, in order of their corner indices; then
+/// centres, in triangle order), so that every walk below visits them in a fixed order.
 pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
-    let mut edge_tris: HashMap<(u32, u32), Vec<usize>> = HashMap::default();
+    // Internal edges: a triangle edge that a second triangle shares, found by sorting.
+    let mut half: Vec<((u32, u32), u32)> = Vec::with_capacity(tris.len() * 3);
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
-            edge_tris
-                .entry(key(tri[k], tri[(k + 1) % 3]))
-                .or_default()
-                .push(t);
+            half.push((key(tri[k], tri[(k + 1) % 3]), (t * 3 + k) as u32));
         }
     }
-    let internal = |a: u32, b: u32| edge_tris.get(&key(a, b)).is_some_and(|v| v.len() == 2);
-    let mid = |a: u32, b: u32| pts[a as usize].midpoint(pts[b as usize]);
-    // Graph nodes: internal edge midpoints (by edge key) and junction/terminal centres (by tri).
-    #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
-    enum Node {
-        Edge((u32, u32)),
-        Centre(usize),
+    half.sort_unstable();
+    const NONE: u32 = u32::MAX;
+    // Per triangle side (t·3 + k): the node of its internal edge, or NONE.
+    let mut side_node = vec![NONE; tris.len() * 3];
+    let mut pos: Vec<Point> = Vec::new();
+    let mut width: Vec<f64> = Vec::new();
+    let mut i = 0;
+    while i < half.len() {
+        let mut j = i + 1;
+        while j < half.len() && half[j].0 == half[i].0 {
+            j += 1;
+        }
+        if j - i == 2 {
+            let (a, b) = half[i].0;
+            let id = pos.len() as u32;
+            pos.push(pts[a as usize].midpoint(pts[b as usize]));
+            width.push((pts[a as usize] - pts[b as usize]).hypot());
+            side_node[half[i].1 as usize] = id;
+            side_node[half[i + 1].1 as usize] = id;
+        }
+        i = j;
     }
-    let mut pos: HashMap<Node, Point> = HashMap::default();
-    let mut adj: HashMap<Node, Vec<Node>> = HashMap::default();
-    let mut width: HashMap<Node, f64> = HashMap::default();
-    let link = |a: Node, b: Node, adj: &mut HashMap<Node, Vec<Node>>| {
-        adj.entry(a).or_default().push(b);
-        adj.entry(b).or_default().push(a);
+    let edge_nodes = pos.len();
+    // Adjacency: no node has more than three neighbours.
+    let mut adj: Vec<([u32; 3], u8)> = vec![([NONE; 3], 0); pos.len()];
+    let link = |a: u32, b: u32, adj: &mut Vec<([u32; 3], u8)>| {
+        for (x, y) in [(a, b), (b, a)] {
+            let e = &mut adj[x as usize];
+            if (e.1 as usize) < 3 {
+                e.0[e.1 as usize] = y;
+                e.1 += 1;
+            }
+        }
     };
     for (t, tri) in tris.iter().enumerate() {
-        let edges: Vec<(u32, u32)> = (0..3)
-            .map(|k| (tri[k], tri[(k + 1) % 3]))
-            .filter(|&(a, b)| internal(a, b))
+        let edges: Vec<u32> = (0..3)
+            .map(|k| side_node[t * 3 + k])
+            .filter(|&e| e != NONE)
             .collect();
-        let centre = Point::new(
-            (pts[tri[0] as usize].x + pts[tri[1] as usize].x + pts[tri[2] as usize].x) / 3.0,
-            (pts[tri[0] as usize].y + pts[tri[1] as usize].y + pts[tri[2] as usize].y) / 3.0,
-        );
-        for &(a, b) in &edges {
-            pos.insert(Node::Edge(key(a, b)), mid(a, b));
-            width.insert(
-                Node::Edge(key(a, b)),
-                (pts[a as usize] - pts[b as usize]).hypot(),
-            );
-        }
         match edges.len() {
-            2 => link(
-                Node::Edge(key(edges[0].0, edges[0].1)),
-                Node::Edge(key(edges[1].0, edges[1].1)),
-                &mut adj,
-            ),
+            2 => link(edges[0], edges[1], &mut adj),
             1 | 3 => {
-                let c = Node::Centre(t);
-                pos.insert(c, centre);
-                let w = (0..3)
-                    .map(|k| (pts[tri[k] as usize] - pts[tri[(k + 1) % 3] as usize]).hypot())
-                    .fold(0.0, f64::max);
-                width.insert(c, w);
-                adj.entry(c).or_default();
-                for &(a, b) in &edges {
-                    link(c, Node::Edge(key(a, b)), &mut adj);
+                let c = pos.len() as u32;
+                let [p, q, r] = tri.map(|v| pts[v as usize]);
+                pos.push(Point::new((p.x + q.x + r.x) / 3.0, (p.y + q.y + r.y) / 3.0));
+                width.push((p - q).hypot().max((q - r).hypot()).max((r - p).hypot()));
+                adj.push(([NONE; 3], 0));
+                for &e in &edges {
+                    link(c, e, &mut adj);
                 }
             }
             _ => {}
         }
     }
+    let nbrs = |n: u32| -> &[u32] {
+        let e = &adj[n as usize];
+        &e.0[..e.1 as usize]
+    };
+    let by_position = |a: &u32, b: &u32| {
+        let (pa, pb) = (pos[*a as usize], pos[*b as usize]);
+        pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
+    };
+    let mut removed = vec![false; pos.len()];
+    let live_degree =
+        |n: u32, removed: &[bool]| nbrs(n).iter().filter(|&&m| !removed[m as usize]).count();
     // Prune spurs: a branch from a degree-1 node to the first node of degree ≥ 3, shorter than
     // the width there.
-    let mut removed: HashSet<Node> = HashSet::default();
-    let mut ends: Vec<Node> = adj
-        .iter()
-        .filter(|(_, v)| v.len() == 1)
-        .map(|(k, _)| *k)
+    let mut ends: Vec<u32> = (0..pos.len() as u32)
+        .filter(|&n| nbrs(n).len() == 1)
         .collect();
-    ends.sort_by(|a, b| {
-        let (pa, pb) = (pos[a], pos[b]);
-        pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
-    });
+    ends.sort_by(by_position);
     for end in ends {
         let mut path = vec![end];
         let mut len = 0.0;
-        let mut prev: Option<Node> = None;
+        let mut prev = NONE;
         let mut cur = end;
         loop {
-            let next: Vec<Node> = adj[&cur]
+            let mut next = nbrs(cur)
                 .iter()
                 .copied()
-                .filter(|n| Some(*n) != prev && !removed.contains(n))
-                .collect();
-            if next.len() != 1 {
+                .filter(|&n| n != prev && !removed[n as usize]);
+            let (Some(n), None) = (next.next(), next.next()) else {
                 break;
-            }
-            let n = next[0];
-            len += (pos[&n] - pos[&cur]).hypot();
-            prev = Some(cur);
+            };
+            len += (pos[n as usize] - pos[cur as usize]).hypot();
+            prev = cur;
             cur = n;
-            if adj[&cur].iter().filter(|m| !removed.contains(m)).count() >= 3 {
+            if live_degree(cur, &removed) >= 3 {
                 break;
             }
             path.push(cur);
         }
-        let is_junction = adj[&cur].iter().filter(|m| !removed.contains(m)).count() >= 3;
-        if is_junction && len < width.get(&cur).copied().unwrap_or(0.0) {
-            removed.extend(path);
+        let is_junction = live_degree(cur, &removed) >= 3;
+        if is_junction && len < width[cur as usize] {
+            for n in path {
+                removed[n as usize] = true;
+            }
         }
     }
     // Trim free ends: near a stroke's end the midpoints drift towards one of its corners; cut each
     // free end back by most of the stroke width, measured as the median chord along the branch.
-    let mut ends: Vec<Node> = adj
-        .keys()
-        .copied()
-        .filter(|n| {
-            !removed.contains(n) && adj[n].iter().filter(|m| !removed.contains(m)).count() == 1
-        })
+    let mut ends: Vec<u32> = (0..pos.len() as u32)
+        .filter(|&n| !removed[n as usize] && live_degree(n, &removed) == 1)
         .collect();
-    ends.sort_by(|a, b| {
-        let (pa, pb) = (pos[a], pos[b]);
-        pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
-    });
+    ends.sort_by(by_position);
     for end in ends {
-        // The branch's chords, up to the first junction.
+        // The branch's chords (internal edges only), up to the first junction.
         let mut chords = Vec::new();
         {
-            let (mut prev, mut cur) = (None::<Node>, end);
+            let (mut prev, mut cur) = (NONE, end);
             loop {
-                if let (Node::Edge(_), Some(w)) = (cur, width.get(&cur)) {
-                    chords.push(*w);
+                if (cur as usize) < edge_nodes {
+                    chords.push(width[cur as usize]);
                 }
-                let next: Vec<Node> = adj[&cur]
+                let mut next = nbrs(cur)
                     .iter()
                     .copied()
-                    .filter(|n| Some(*n) != prev && !removed.contains(n))
-                    .collect();
-                if next.len() != 1 || chords.len() > 200 {
+                    .filter(|&n| n != prev && !removed[n as usize]);
+                let (Some(n), None) = (next.next(), next.next()) else {
+                    break;
+                };
+                if chords.len() > 200 {
                     break;
                 }
-                prev = Some(cur);
-                cur = next[0];
+                prev = cur;
+                cur = n;
             }
         }
         chords.sort_by(|a, b| a.total_cmp(b));
         let stroke_width = chords.get(chords.len() / 2).copied().unwrap_or(0.0);
         let mut path = Vec::new();
-        let mut prev: Option<Node> = None;
+        let mut prev = NONE;
         let mut cur = end;
         let mut len = 0.0;
         loop {
-            let live_next: Vec<Node> = adj[&cur]
+            let mut live_next = nbrs(cur)
                 .iter()
                 .copied()
-                .filter(|n| Some(*n) != prev && !removed.contains(n))
-                .collect();
-            let deg = adj[&cur].iter().filter(|m| !removed.contains(m)).count();
-            if deg > 2 || live_next.len() != 1 {
+                .filter(|&n| n != prev && !removed[n as usize]);
+            let (Some(n), None) = (live_next.next(), live_next.next()) else {
                 break;
-            }
-            if len >= 0.75 * stroke_width {
+            };
+            if live_degree(cur, &removed) > 2 || len >= 0.75 * stroke_width {
                 break;
             }
             path.push(cur);
-            let n = live_next[0];
-            len += (pos[&n] - pos[&cur]).hypot();
-            prev = Some(cur);
+            len += (pos[n as usize] - pos[cur as usize]).hypot();
+            prev = cur;
             cur = n;
         }
         // Keep at least the node where trimming stopped.
-        removed.extend(path);
+        for n in path {
+            removed[n as usize] = true;
+        }
     }
     // Walk the remaining graph into branches (polylines between nodes of degree ≠ 2).
-    let live = |n: &Node| !removed.contains(n);
-    let degree = |n: &Node| adj[n].iter().filter(|m| live(m)).count();
-    let mut visited: HashSet<(Node, Node)> = HashSet::default();
-    let mut nodes: Vec<Node> = adj.keys().copied().filter(|n| live(n)).collect();
-    nodes.sort_by(|a, b| {
-        let (pa, pb) = (pos[a], pos[b]);
-        pa.x.total_cmp(&pb.x).then(pa.y.total_cmp(&pb.y))
-    });
+    let live = |n: u32| !removed[n as usize];
+    let degree = |n: u32| live_degree(n, &removed);
+    let mut visited: HashSet<(u32, u32)> = HashSet::default();
+    let mut nodes: Vec<u32> = (0..pos.len() as u32).filter(|&n| live(n)).collect();
+    nodes.sort_by(by_position);
     let mut branches = Vec::new();
     for start in nodes
         .iter()
         .copied()
-        .filter(|n| degree(n) != 2)
+        .filter(|&n| degree(n) != 2)
         .chain(nodes.iter().copied())
     {
-        for &first in adj[&start].iter().filter(|m| live(m)) {
+        for &first in nbrs(start).iter().filter(|&&m| live(m)) {
             if visited.contains(&(start, first)) {
                 continue;
             }
-            let mut line = vec![pos[&start]];
+            let mut line = vec![pos[start as usize]];
             let (mut prev, mut cur) = (start, first);
             visited.insert((prev, cur));
             visited.insert((cur, prev));
             loop {
-                line.push(pos[&cur]);
-                if degree(&cur) != 2 || cur == start {
+                line.push(pos[cur as usize]);
+                if degree(cur) != 2 || cur == start {
                     break;
                 }
-                let Some(&next) = adj[&cur].iter().find(|m| live(m) && **m != prev) else {
+                let Some(&next) = nbrs(cur).iter().find(|&&m| live(m) && m != prev) else {
                     break;
                 };
                 if visited.contains(&(cur, next)) {
@@ -277,9 +277,9 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
             branches.push(line);
         }
     }
-    for (n, p) in &pos {
-        if live(n) && degree(n) == 0 {
-            branches.push(vec![*p]);
+    for n in nodes {
+        if degree(n) == 0 {
+            branches.push(vec![pos[n as usize]]);
         }
     }
     let mut points = Vec::new();

@@ -96,6 +96,8 @@ pub struct Decomposition {
     pub labels: Vec<(Point, Option<u16>)>,
     /// Seconds spent in: skeleton, affine registration, non-rigid registration, stroke fitting.
     pub timings: [f64; 4],
+    /// EM iterations of the affine and the non-rigid registration.
+    pub iterations: [usize; 2],
 }
 
 /// Parameters of the two registrations.
@@ -645,12 +647,14 @@ pub fn decompose(
         .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
     let (aff, st) = cpd::affine(&x, &y, &params.affine);
+    let mut iterations = [st.iterations, 0];
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "affine" });
     }
     lap(1, &mut timings);
     let ya: Vec<Point> = y.iter().map(|p| aff.apply(*p)).collect();
     let (field, _, st) = cpd::nonrigid(&x, &ya, &params.nonrigid);
+    iterations[1] = st.iterations;
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "non-rigid" });
     }
@@ -670,7 +674,7 @@ pub fn decompose(
     // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
     //    the same way.
     let samples = Samples::new(outline);
-    let edges = EdgeGrid::new(&carried, 16.0);
+    let edges = EdgeGrid::new(&carried, 32.0);
     let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
     let labels: Vec<Option<u16>> = samples
         .pts
@@ -756,7 +760,9 @@ pub fn decompose(
         // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
         // with much of its area outside has snapped across a counter or onto another stroke.
         let ok = |p: &[Point]| {
-            is_simple(p) && signed_area(p) > 0.0 && outside_share(p, &outline.contours) <= MAX_OUTSIDE
+            is_simple(p)
+                && signed_area(p) > 0.0
+                && outside_share(p, &outline.contours) <= MAX_OUTSIDE
         };
         let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
             let followed = follow_hidden(c, &p, &st.visible);
@@ -822,5 +828,6 @@ pub fn decompose(
         medians,
         labels,
         timings,
+        iterations,
     })
 }

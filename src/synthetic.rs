@@ -35,8 +35,12 @@ pub enum Strength {
 impl Strength {
     pub const ALL: [Strength; 3] = [Strength::Mild, Strength::Medium, Strength::Strong];
     /// The baseline (no change) and the three strengths.
-    pub const WITH_BASELINE: [Strength; 4] =
-        [Strength::None, Strength::Mild, Strength::Medium, Strength::Strong];
+    pub const WITH_BASELINE: [Strength; 4] = [
+        Strength::None,
+        Strength::Mild,
+        Strength::Medium,
+        Strength::Strong,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -324,7 +328,10 @@ pub struct Summary {
 }
 
 pub fn summarise(strength: Strength, trials: &[Trial]) -> Summary {
-    let strokes: Vec<f64> = trials.iter().flat_map(|t| t.stroke_iou.iter().copied()).collect();
+    let strokes: Vec<f64> = trials
+        .iter()
+        .flat_map(|t| t.stroke_iou.iter().copied())
+        .collect();
     let n = trials.len().max(1) as f64;
     Summary {
         strength,
@@ -344,7 +351,10 @@ mod tests {
     fn styles_are_deterministic_and_grow_with_strength() {
         let p = Point::new(300.0, 600.0);
         let d = |s: Strength| (Style::new('永', s).warp(p) - p).hypot();
-        assert_eq!(Style::new('永', Strength::Medium).warp(p), Style::new('永', Strength::Medium).warp(p));
+        assert_eq!(
+            Style::new('永', Strength::Medium).warp(p),
+            Style::new('永', Strength::Medium).warp(p)
+        );
         // Over many characters the strong styles move points farther than the mild ones.
         let mean = |s: Strength| {
             ('一'..='丑')
@@ -383,8 +393,8 @@ pub fn drawings(
         .map(|(ch, template)| {
             let truth = Style::new(ch, strength).strokes(&template);
             let outline = Outline::from_path(&glyph(&truth), Affine::IDENTITY);
-            let result =
-                decompose(&template, &outline, &DecomposeParams::default()).map_err(|e| e.to_string());
+            let result = decompose(&template, &outline, &DecomposeParams::default())
+                .map_err(|e| e.to_string());
             crate::decompose::GlyphResult {
                 ch,
                 template: Some(template),

@@ -18,17 +18,20 @@
 
 use crate::error::{Error, Result};
 use crate::geometry::signed_area;
-use crate::morph::{run_glyphs, run_job, GlyphReport, Method, Morph, MorphOptions, MorphReport, Prepared, Shape, Slot};
+use crate::morph::{
+    run_glyphs, run_job, GlyphReport, Method, Morph, MorphOptions, MorphReport, Prepared, Shape,
+    Slot,
+};
 use crate::output::{assemble, simple_glyph, FontMeta, Metrics};
 use kurbo::{Affine, BezPath, PathEl, Point, Vec2};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use write_fonts::tables::fvar::{AxisInstanceArrays, Fvar, VariationAxisRecord};
 use write_fonts::read::tables::glyf::CurvePoint;
+use write_fonts::tables::fvar::InstanceRecord;
+use write_fonts::tables::fvar::{AxisInstanceArrays, Fvar, VariationAxisRecord};
 use write_fonts::tables::glyf::{Bbox, Contour, Glyph as WGlyph, SimpleGlyph};
 use write_fonts::tables::gvar::{GlyphDelta, GlyphDeltas, GlyphVariations, Gvar, Tent};
-use write_fonts::tables::fvar::InstanceRecord;
 use write_fonts::tables::stat::{AxisRecord, AxisValue, AxisValueTableFlags, Stat};
 use write_fonts::types::{F2Dot14, Fixed, GlyphId, NameId, Tag};
 
@@ -199,23 +202,35 @@ fn tuples(masters: &[Master], iup: Option<(f64, &[usize])>) -> (Vec<GlyphDeltas>
                     .map(|(a, b)| (b - *a).round()),
             )
             .collect();
-        let as_delta = |d: &Vec2| GlyphDelta::required(d.x.clamp(-32768.0, 32767.0) as i16, d.y.clamp(-32768.0, 32767.0) as i16);
+        let as_delta = |d: &Vec2| {
+            GlyphDelta::required(
+                d.x.clamp(-32768.0, 32767.0) as i16,
+                d.y.clamp(-32768.0, 32767.0) as i16,
+            )
+        };
         if full.iter().all(|d| d.x == 0.0 && d.y == 0.0) {
             applied.push(vec![Vec2::ZERO; n]);
             continue;
         }
         let deltas: Vec<GlyphDelta> = match iup {
-            Some((tolerance, ends)) if n > 0 => {
-                write_fonts::tables::gvar::iup::iup_delta_optimize(full.clone(), coords.clone(), tolerance, ends)
-                    .unwrap_or_else(|_| full.iter().map(as_delta).collect())
-            }
+            Some((tolerance, ends)) if n > 0 => write_fonts::tables::gvar::iup::iup_delta_optimize(
+                full.clone(),
+                coords.clone(),
+                tolerance,
+                ends,
+            )
+            .unwrap_or_else(|_| full.iter().map(as_delta).collect()),
             _ => full.iter().map(as_delta).collect(),
         };
         applied.push(match iup {
             Some((_, ends)) if n > 0 => infer_deltas(&coords[..n], &deltas[..n], ends),
             _ => full[..n].to_vec(),
         });
-        let max = if j + 1 < masters.len() { q[j + 1] } else { q[j] };
+        let max = if j + 1 < masters.len() {
+            q[j + 1]
+        } else {
+            q[j]
+        };
         out.push(GlyphDeltas::new(
             vec![Tent::new(q[j], Some((q[j - 1], max)))],
             deltas,
@@ -415,14 +430,23 @@ impl Structure {
 /// (as the font stores them: rounded, deltas inferred where IUP left them out), blended
 /// linearly between neighbouring masters. A kept vertex is measured to its own point, a
 /// left-out one to the segment of its kept neighbours.
-fn deviations(samples: &[Vec<Point>], st: &Structure, at: &[usize], masters: &[Vec<Point>]) -> Vec<f64> {
+fn deviations(
+    samples: &[Vec<Point>],
+    st: &Structure,
+    at: &[usize],
+    masters: &[Vec<Point>],
+) -> Vec<f64> {
     let mut out = vec![0.0; samples.len()];
     let mut blend = vec![Point::ZERO; st.kept.len()];
     for w in 0..at.len() - 1 {
         let (a, b) = (at[w], at[w + 1]);
         let (qa, qb) = (position(a), position(b));
         for (k, dev) in out.iter_mut().enumerate().take(b + 1).skip(a) {
-            let u = if qb > qa { (position(k) - qa) / (qb - qa) } else { 0.0 };
+            let u = if qb > qa {
+                (position(k) - qa) / (qb - qa)
+            } else {
+                0.0
+            };
             for (x, (pa, pb)) in blend.iter_mut().zip(masters[w].iter().zip(&masters[w + 1])) {
                 *x = pa.lerp(*pb, u);
             }
@@ -445,7 +469,12 @@ fn deviations(samples: &[Vec<Point>], st: &Structure, at: &[usize], masters: &[V
 /// The masters of a moving glyph: sample indices, greedily added at the worst sample until
 /// every deviation is within `tolerance` or there are `max` masters; with the deviation per
 /// sample of the result.
-fn place_masters(samples: &[Vec<Point>], st: &Structure, tolerance: f64, max: usize) -> (Vec<usize>, Vec<f64>) {
+fn place_masters(
+    samples: &[Vec<Point>],
+    st: &Structure,
+    tolerance: f64,
+    max: usize,
+) -> (Vec<usize>, Vec<f64>) {
     let round = |k: usize| -> Vec<Point> {
         st.kept
             .iter()
@@ -477,7 +506,10 @@ fn place_masters(samples: &[Vec<Point>], st: &Structure, tolerance: f64, max: us
 /// un-referenced point numbers"): per contour, each coordinate interpolated between the
 /// nearest referenced points before and after, or the nearer one's delta outside their range.
 fn infer_deltas(coords: &[Point], deltas: &[GlyphDelta], ends: &[usize]) -> Vec<Vec2> {
-    let mut out: Vec<Vec2> = deltas.iter().map(|d| Vec2::new(d.x as f64, d.y as f64)).collect();
+    let mut out: Vec<Vec2> = deltas
+        .iter()
+        .map(|d| Vec2::new(d.x as f64, d.y as f64))
+        .collect();
     let mut start = 0;
     for &end in ends {
         let idx: Vec<usize> = (start..=end).filter(|&i| deltas[i].required).collect();
@@ -497,7 +529,11 @@ fn infer_deltas(coords: &[Point], deltas: &[GlyphDelta], ends: &[usize]) -> Vec<
                     let (c1, c2) = (coords[r1], coords[r2]);
                     let (d1, d2) = (out[r1], out[r2]);
                     let axis = |x: f64, x1: f64, x2: f64, d1: f64, d2: f64| -> f64 {
-                        let (lo, hi, dl, dh) = if x1 <= x2 { (x1, x2, d1, d2) } else { (x2, x1, d2, d1) };
+                        let (lo, hi, dl, dh) = if x1 <= x2 {
+                            (x1, x2, d1, d2)
+                        } else {
+                            (x2, x1, d2, d1)
+                        };
                         if x <= lo {
                             dl
                         } else if x >= hi {
@@ -534,8 +570,16 @@ impl VarGlyph {
         let metrics = p.metrics_at(0.0);
         if mesh.source.is_empty() {
             let masters = [
-                Master { at: 0.0, points: vec![], metrics },
-                Master { at: 1.0, points: vec![], metrics: p.metrics_at(1.0) },
+                Master {
+                    at: 0.0,
+                    points: vec![],
+                    metrics,
+                },
+                Master {
+                    at: 1.0,
+                    points: vec![],
+                    metrics: p.metrics_at(1.0),
+                },
             ];
             return VarGlyph {
                 glyph: None,
@@ -561,7 +605,11 @@ impl VarGlyph {
         let mut order = Vec::with_capacity(mesh.source.len());
         let mut ends = Vec::with_capacity(rings.len());
         for r in &rings {
-            let flip = if p.report.method == Method::Stroke { area(r) > 0.0 } else { whole };
+            let flip = if p.report.method == Method::Stroke {
+                area(r) > 0.0
+            } else {
+                whole
+            };
             if flip {
                 order.extend(r.clone().rev());
             } else {
@@ -580,7 +628,11 @@ impl VarGlyph {
             .iter()
             .map(|&k| Master {
                 at: position(k),
-                points: st.kept.iter().map(|&v| round_point(samples[k][v])).collect(),
+                points: st
+                    .kept
+                    .iter()
+                    .map(|&v| round_point(samples[k][v]))
+                    .collect(),
                 metrics: p.metrics_at(k as f64 / (SAMPLES - 1) as f64),
             })
             .collect();
@@ -632,7 +684,11 @@ impl VarGlyph {
         };
         let both = a.is_some() && b.is_some() && pa != pb;
         let (on, ends, masters) = if !both {
-            let (pts, on, ends) = if a.is_some() { (pa, oa, ea) } else { (pb, ob, eb) };
+            let (pts, on, ends) = if a.is_some() {
+                (pa, oa, ea)
+            } else {
+                (pb, ob, eb)
+            };
             (on, ends, vec![master(0.0, &pts), master(1.0, &pts)])
         } else {
             // The source shown and the target collapsed to one point, then the reverse, one
@@ -642,7 +698,11 @@ impl VarGlyph {
             let show_a: Vec<Point> = pa.iter().copied().chain(pb.iter().map(|_| cb)).collect();
             let show_b: Vec<Point> = pa.iter().map(|_| ca).chain(pb.iter().copied()).collect();
             let on: Vec<bool> = oa.into_iter().chain(ob).collect();
-            let ends: Vec<usize> = ea.iter().copied().chain(eb.iter().map(|e| e + pa.len())).collect();
+            let ends: Vec<usize> = ea
+                .iter()
+                .copied()
+                .chain(eb.iter().map(|e| e + pa.len()))
+                .collect();
             let after = 0.5 + 1.0 / 16384.0;
             let masters = vec![
                 master(0.0, &show_a),
@@ -667,11 +727,20 @@ impl VarGlyph {
     }
 
     /// The fallback of a slot whose pipeline failed: the endpoint outlines, switching at 50.
-    fn after_panic(morph: &Morph, s: &Slot, why: String, opts: &VariableOptions) -> (GlyphReport, VarGlyph) {
+    fn after_panic(
+        morph: &Morph,
+        s: &Slot,
+        why: String,
+        opts: &VariableOptions,
+    ) -> (GlyphReport, VarGlyph) {
         VarGlyph::from_prepared(morph, morph.fallback_prepared(s, why), opts)
     }
 
-    fn from_prepared(morph: &Morph, mut p: Prepared, opts: &VariableOptions) -> (GlyphReport, VarGlyph) {
+    fn from_prepared(
+        morph: &Morph,
+        mut p: Prepared,
+        opts: &VariableOptions,
+    ) -> (GlyphReport, VarGlyph) {
         let clock = Instant::now();
         let g = match &p.shape {
             Shape::Mesh { mesh, arap } => VarGlyph::moving(morph, &p, mesh, arap, opts),
@@ -682,7 +751,10 @@ impl VarGlyph {
                 |t| p.metrics_at(t),
             ),
         };
-        p.report.points = g.glyph.as_ref().map_or(0, |g| g.contours.iter().map(|c| c.len()).sum());
+        p.report.points = g
+            .glyph
+            .as_ref()
+            .map_or(0, |g| g.contours.iter().map(|c| c.len()).sum());
         p.report.seconds[4] = clock.elapsed().as_secs_f64();
         (p.report, g)
     }
@@ -723,7 +795,8 @@ pub fn variable_font<'a>(
     let mut meta: FontMeta = run.morph.meta(0.0, &family);
     meta.extra_names.push((AXIS_NAME_ID, "Morph".into()));
     for (k, v) in INSTANCES.iter().enumerate() {
-        meta.extra_names.push((AXIS_NAME_ID + 1 + k as u16, format!("Morph {v}")));
+        meta.extra_names
+            .push((AXIS_NAME_ID + 1 + k as u16, format!("Morph {v}")));
     }
     // Glyph 0 (.notdef) does not vary.
     let notdef = match simple_glyph(0, &run.notdef.path) {

@@ -361,12 +361,23 @@ fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_f
     assert!(!strict.exists());
     // Without the fallback glyph, exit 0.
     let run = morph_cli(&a, &b, "0.5", &strict, "chars:永国", &["--strict", "-q"]);
-    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     // A family needs at least two steps; a t outside 0..1 is refused before any folder is made.
     let none = dir.join("none");
     let _ = std::fs::remove_dir_all(&none);
     for args in [vec!["--steps", "1"], vec!["-t", "0.5,1.5"]] {
-        let mut all = vec!["family", a.to_str().unwrap(), b.to_str().unwrap(), "-o", none.to_str().unwrap()];
+        let mut all = vec![
+            "family",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "-o",
+            none.to_str().unwrap(),
+        ];
         all.extend(args.iter());
         let run = zimorph(&all);
         assert_eq!(run.status.code(), Some(2), "{args:?}");
@@ -405,7 +416,10 @@ fn a_panic_inside_one_glyph_becomes_a_named_fallback_and_the_font_is_still_made(
     let g = by_char('国');
     assert_eq!(g.method, Method::Fallback);
     let reason = g.reason.as_deref().unwrap();
-    assert!(reason.contains("internal error") && reason.contains("injected failure"), "{reason}");
+    assert!(
+        reason.contains("internal error") && reason.contains("injected failure"),
+        "{reason}"
+    );
     // The fallback glyph is the source's at t = 0.5, and the others are morphed as usual.
     let k = run.slots.iter().position(|s| s.out == '国').unwrap();
     assert!(!run.items[k][0].path.elements().is_empty());

@@ -43,7 +43,12 @@ fn tables(d: &[u8]) -> Vec<(String, usize, usize, usize)> {
         .map(|i| {
             let rec = 12 + 16 * i;
             let tag = String::from_utf8_lossy(&d[rec..rec + 4]).into_owned();
-            (tag, rec, be32(d, rec + 8) as usize, be32(d, rec + 12) as usize)
+            (
+                tag,
+                rec,
+                be32(d, rec + 8) as usize,
+                be32(d, rec + 12) as usize,
+            )
         })
         .collect()
 }
@@ -174,12 +179,11 @@ fn run_case(
             Ok("morph refused")
         }
         Ok(out) => {
-            if let Some(g) = out
-                .report
-                .per_glyph
-                .iter()
-                .find(|g| g.reason.as_deref().is_some_and(|r| r.contains("internal error")))
-            {
+            if let Some(g) = out.report.per_glyph.iter().find(|g| {
+                g.reason
+                    .as_deref()
+                    .is_some_and(|r| r.contains("internal error"))
+            }) {
                 return Err(format!("panic caught in glyph {}: {:?}", g.ch, g.reason));
             }
             let back = file("out.ttf", out.fonts[0].clone());
@@ -246,7 +250,12 @@ fn a_thousand_corrupted_fonts_give_a_clear_error_or_a_valid_font_and_never_a_pan
     for r in by_time.iter().take(5) {
         eprintln!("  {:.2} s  {}", r.2.as_secs_f64(), r.0);
     }
-    assert!(failures.is_empty(), "{} failures:\n{}", failures.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
     // No case runs away. A case's time includes the other cases' work its thread takes on
     // while it waits for its own parallel parts, so the bound is loose; a real hang would
     // stop the test outright.

@@ -56,10 +56,18 @@ fn a_sheet_has_one_row_per_character_and_one_frame_per_t() {
         svg.to_str().unwrap(),
         "-q",
     ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let text = std::fs::read_to_string(&svg).unwrap();
     assert!(text.starts_with("<svg"));
-    assert_eq!(text.matches("<path d=\"M").count(), 2 * 5, "one filled path per frame");
+    assert_eq!(
+        text.matches("<path d=\"M").count(),
+        2 * 5,
+        "one filled path per frame"
+    );
     assert_eq!(text.matches("t = ").count(), 5);
     // The frames differ from one another: the glyph changes along the row.
     let paths: Vec<&str> = text.lines().filter(|l| l.starts_with("<path")).collect();
@@ -117,7 +125,11 @@ fn the_html_page_loads_the_variable_font_in_chromium_and_the_slider_changes_the_
         page.to_str().unwrap(),
         "-q",
     ]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert_font_valid(&page.join("morph-VF.ttf"));
     let url = |v: u32| format!("file://{}?v={v}", page.join("index.html").display());
 
@@ -135,7 +147,11 @@ fn the_html_page_loads_the_variable_font_in_chromium_and_the_slider_changes_the_
         let shot = dir.join(format!("shot-{v}.png"));
         let arg = format!("--screenshot={}", shot.display());
         let run = headless(&dir.join(format!("profile-{v}")), &url(v), &[&arg]);
-        assert!(shot.exists(), "no screenshot: {}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            shot.exists(),
+            "no screenshot: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         shots.push(tiny_skia::Pixmap::load_png(&shot).unwrap());
     }
     let width = shots[0].width() as usize;
@@ -153,5 +169,8 @@ fn the_html_page_loads_the_variable_font_in_chromium_and_the_slider_changes_the_
         .zip(&shots[1].pixels()[below_slider..])
         .filter(|(x, y)| (x.red() as i32 - y.red() as i32).abs() > 64)
         .count();
-    assert!(changed > 1000, "moving the slider changed only {changed} pixels of the text");
+    assert!(
+        changed > 1000,
+        "moving the slider changed only {changed} pixels of the text"
+    );
 }

@@ -25,7 +25,12 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
             .map(|&c| trial(c, &templates.get(c).unwrap(), strength, &params))
             .collect();
         // Deterministic: the same style and result on a second run.
-        let again = trial(chars[7], &templates.get(chars[7]).unwrap(), strength, &params);
+        let again = trial(
+            chars[7],
+            &templates.get(chars[7]).unwrap(),
+            strength,
+            &params,
+        );
         assert_eq!(again.stroke_iou, trials[7].stroke_iou);
         let s = summarise(strength, &trials);
         eprintln!(
@@ -40,7 +45,10 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
     }
     // (correct share, mean stroke IoU) floors: measured mild 0.941 / 0.971, medium 0.860 /
     // 0.958, strong 0.683 / 0.896 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
-    for (s, (correct, mean)) in figures.iter().zip([(0.92, 0.96), (0.83, 0.95), (0.64, 0.88)]) {
+    for (s, (correct, mean)) in figures
+        .iter()
+        .zip([(0.92, 0.96), (0.83, 0.95), (0.64, 0.88)])
+    {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
             "{}: correct {:.4} (floor {correct}), mean stroke IoU {:.4} (floor {mean})",
@@ -49,5 +57,8 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
             s.mean_stroke_iou
         );
     }
-    assert!(figures[0].correct >= figures[2].correct, "mild must be easier than strong");
+    assert!(
+        figures[0].correct >= figures[2].correct,
+        "mild must be easier than strong"
+    );
 }

@@ -21,14 +21,22 @@ fn similarity(a: &Path, b: &Path, charset: &Charset) -> (f64, f64, usize) {
     let (fa, fb) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
     let c = compare_fonts(&fa, &fb, charset);
     let ious: Vec<f64> = c.glyphs.iter().map(|g| g.iou).collect();
-    (ious.iter().sum::<f64>() / ious.len() as f64, percentile(&ious, 5.0), ious.len())
+    (
+        ious.iter().sum::<f64>() / ious.len() as f64,
+        percentile(&ious, 5.0),
+        ious.len(),
+    )
 }
 
 #[test]
 fn the_variable_font_is_valid_and_its_axis_follows_the_morph() {
     let dir = scratch("variable");
     // Hanzi of the test subsets plus a few symbols; 鬯 and ⒈ are not stroke morphs.
-    let chars: String = test_chars().chars().step_by(6).chain("，。⒈Ａ".chars()).collect();
+    let chars: String = test_chars()
+        .chars()
+        .step_by(6)
+        .chain("，。⒈Ａ".chars())
+        .collect();
     let charset_arg = format!("chars:{chars}");
     let charset = Charset::parse(&charset_arg).unwrap();
     let (a, b) = (font_path(KAI), font_path(HEI));
@@ -117,7 +125,12 @@ fn the_variable_font_is_valid_and_its_axis_follows_the_morph() {
     assert!((max - r["max_deviation"].as_f64().unwrap()).abs() < 1e-9);
     // At the masters at 0 and 100 only rounding (≤ 0.71), simplification (≤ 0.5) and, away
     // from the default, inferred deltas (≤ 0.5) remain.
-    assert!(dev[0] <= 1.25 && dev[100] <= 1.75, "{} {}", dev[0], dev[100]);
+    assert!(
+        dev[0] <= 1.25 && dev[100] <= 1.75,
+        "{} {}",
+        dev[0],
+        dev[100]
+    );
     if r["over_limit"].as_u64().unwrap() == 0 {
         assert!(max <= 2.0, "max deviation {max}");
     }
@@ -129,7 +142,9 @@ fn the_variable_font_is_valid_and_its_axis_follows_the_morph() {
         .map(|n| n.as_u64().unwrap())
         .sum();
     assert_eq!(masters, moving);
-    assert!(moving + r["switching_glyphs"].as_u64().unwrap() <= r["morph"]["glyphs"].as_u64().unwrap());
+    assert!(
+        moving + r["switching_glyphs"].as_u64().unwrap() <= r["morph"]["glyphs"].as_u64().unwrap()
+    );
 }
 
 #[test]
@@ -137,7 +152,11 @@ fn bad_variable_options_are_refused_before_any_work() {
     let dir = scratch("variable-refuse");
     let out = dir.join("vf.ttf");
     let (a, b) = (font_path(KAI), font_path(HEI));
-    for args in [["--masters", "1"], ["--tolerance", "3"], ["--tolerance", "0"]] {
+    for args in [
+        ["--masters", "1"],
+        ["--tolerance", "3"],
+        ["--tolerance", "0"],
+    ] {
         let mut all = vec![
             "variable",
             a.to_str().unwrap(),
