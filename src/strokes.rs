@@ -8,7 +8,11 @@
 //!    direction, not by distance alone.
 //! 3. *Stroke registration.* Each visible key point is snapped to the nearest sample of its own
 //!    stroke's part of the outline, and the samples between two snapped key points are placed
-//!    evenly along the real outline between them; hidden points stay where the field put them.
+//!    evenly along the real outline between them (a visible stretch may pass from one contour
+//!    to another inside the glyph, where this font's strokes join and the template's do not);
+//!    hidden points follow the visible ones. A stroke whose outline cannot be fitted that way is
+//!    rebuilt as its registered median swept with the glyph's own width ([`sweep`]), and only
+//!    failing that kept as the field carried it.
 //!
 //! The result has one polygon per template stroke with exactly the template's vertex count, so
 //! two fonts decomposed against the same template are compatible by construction.
@@ -517,10 +521,13 @@ fn longest_increasing(v: &[f64]) -> Vec<usize> {
     out
 }
 
-/// Fits one visible run of a carried stroke polygon onto the real outline: its anchors (run ends
-/// and key points) are snapped, the ones in order along one contour are kept, and the points
-/// between kept anchors are spaced evenly along the outline; points outside the kept anchors
-/// are snapped one by one.
+/// Fits one visible run of a carried stroke polygon onto the real outline. Its anchors (run
+/// ends and key points) are snapped; consecutive anchors on one contour form a group, and in
+/// each group the anchors in order along the contour are kept and the points between them are
+/// spaced evenly along the outline. A run can pass from one contour to another where the
+/// glyph's strokes join differently from the template's (an edge running past a counter, then
+/// along the outside): the points between two groups go straight from one to the other. Points
+/// before the first and after the last group continue along their contour.
 fn fit_run(
     run: &(Vec<usize>, bool),
     carried: &[Point],
@@ -528,6 +535,7 @@ fn fit_run(
     key_points: &[u16],
     samples: &Samples,
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
+    rings: &[&[Point]],
     out: &mut [Point],
 ) {
     let (idx, closed) = run;
@@ -541,77 +549,262 @@ fn fit_run(
             }
         }
     }
-    // Keep the anchors on the contour most of them found.
-    let Some(contour) = (0..samples.rings.len())
-        .max_by_key(|&c| anchors.iter().filter(|a| samples.contour[a.1] == c).count())
-    else {
-        return;
-    };
-    anchors.retain(|a| samples.contour[a.1] == contour);
-    if anchors.is_empty() {
-        return;
-    }
-    let len = samples.rings[contour].2;
-    let base = samples.arc[anchors[0].1];
-    let unwrapped: Vec<f64> = anchors
-        .iter()
-        .map(|a| (samples.arc[a.1] - base).rem_euclid(len))
-        .collect();
-    let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped)
-        .into_iter()
-        .map(|i| (anchors[i].0, unwrapped[i]))
-        .collect();
-    // Plausibility: the outline between the first and last kept anchors should be about as long
-    // as the carried run between them.
     let carried_len = |a: usize, b: usize| -> f64 {
         (a..b)
             .map(|k| (carried[idx[k + 1]] - carried[idx[k]]).hypot())
             .sum()
     };
-    if let (Some(f), Some(l)) = (keep.first(), keep.last()) {
-        if l.0 > f.0 {
-            let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
-            if !(0.4..=2.5).contains(&ratio) {
-                return;
+    // Groups: runs of consecutive anchors on one contour.
+    let mut groups: Vec<&[(usize, usize)]> = Vec::new();
+    let mut from = 0;
+    for i in 1..=anchors.len() {
+        if i == anchors.len() || samples.contour[anchors[i].1] != samples.contour[anchors[from].1] {
+            groups.push(&anchors[from..i]);
+            from = i;
+        }
+    }
+    // Per kept group: contour, arc base, and its kept anchors (position in run, arc from base).
+    let mut fitted: Vec<(usize, f64, Vec<(usize, f64)>)> = Vec::new();
+    for group in groups {
+        let contour = samples.contour[group[0].1];
+        let len = samples.rings[contour].2;
+        let base = samples.arc[group[0].1];
+        let unwrapped: Vec<f64> = group
+            .iter()
+            .map(|a| (samples.arc[a.1] - base).rem_euclid(len))
+            .collect();
+        let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped)
+            .into_iter()
+            .map(|i| (group[i].0, unwrapped[i]))
+            .collect();
+        // Plausibility: the outline between the first and last kept anchors should be about
+        // as long as the carried run between them.
+        if let (Some(f), Some(l)) = (keep.first(), keep.last()) {
+            if l.0 > f.0 {
+                let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
+                if !(0.4..=2.5).contains(&ratio) {
+                    continue;
+                }
             }
         }
-    }
-    for w in keep.windows(2) {
-        let ((ka, aa), (kb, ab)) = (w[0], w[1]);
-        let steps = kb - ka;
-        for j in 0..=steps {
-            out[idx[ka + j]] = samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+        if !keep.is_empty() {
+            fitted.push((contour, base, keep));
         }
     }
-    if let [(k, a)] = keep[..] {
-        out[idx[k]] = samples.at(contour, base + a);
+    // A lone anchor on a contour between others is more likely a stray snap than a passage.
+    if fitted.len() > 1 {
+        fitted.retain(|g| g.2.len() >= 2);
     }
-    // A closed run also spans from its last kept anchor round to its first.
-    if *closed && keep.len() >= 2 {
-        let ((ka, aa), (kb, ab)) = (keep[keep.len() - 1], keep[0]);
-        let steps = m - ka + kb;
-        let ab = ab + len;
-        for j in 1..steps {
-            out[idx[(ka + j) % m]] =
-                samples.at(contour, base + aa + (ab - aa) * j as f64 / steps as f64);
-        }
+    // A passage between contours runs inside the glyph (under a joining stroke); one that
+    // would cut across a counter or outside means a group snapped where it should not: the
+    // smaller of the two goes.
+    let end_point = |g: &(usize, f64, Vec<(usize, f64)>), last: bool| {
+        let a = if last { g.2[g.2.len() - 1].1 } else { g.2[0].1 };
+        samples.at(g.0, g.1 + a)
+    };
+    let inside = |a: Point, b: Point| {
+        [0.25, 0.5, 0.75]
+            .iter()
+            .filter(|&&f| crate::triangulate::winding(rings, a.lerp(b, f)) == 0)
+            .count()
+            < 2
+    };
+    loop {
+        let n = fitted.len();
+        let pairs = if *closed && n >= 2 {
+            n
+        } else {
+            n.saturating_sub(1)
+        };
+        let Some(i) = (0..pairs).find(|&i| {
+            !inside(
+                end_point(&fitted[i], true),
+                end_point(&fitted[(i + 1) % n], false),
+            )
+        }) else {
+            break;
+        };
+        let j = (i + 1) % n;
+        let drop = if fitted[i].2.len() < fitted[j].2.len() {
+            i
+        } else {
+            j
+        };
+        fitted.remove(drop);
+    }
+    if fitted.is_empty() {
         return;
+    }
+    for (contour, base, keep) in &fitted {
+        for w in keep.windows(2) {
+            let ((ka, aa), (kb, ab)) = (w[0], w[1]);
+            let steps = kb - ka;
+            for j in 0..=steps {
+                out[idx[ka + j]] =
+                    samples.at(*contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+            }
+        }
+        if let [(k, a)] = keep[..] {
+            out[idx[k]] = samples.at(*contour, base + a);
+        }
+    }
+    // Between groups: straight from one to the next, spaced as carried.
+    let bridge = |ka: usize, kb: usize, out: &mut [Point]| {
+        let steps = (kb + m - ka) % m;
+        let (pa, pb) = (out[idx[ka]], out[idx[kb]]);
+        let lens: Vec<f64> = (0..steps)
+            .map(|j| (carried[idx[(ka + j + 1) % m]] - carried[idx[(ka + j) % m]]).hypot())
+            .collect();
+        let total = lens.iter().sum::<f64>().max(1e-9);
+        let mut acc = 0.0;
+        for j in 1..steps {
+            acc += lens[j - 1];
+            out[idx[(ka + j) % m]] = pa.lerp(pb, acc / total);
+        }
+    };
+    for w in fitted.windows(2) {
+        let ka = w[0].2.last().map_or(0, |a| a.0);
+        let kb = w[1].2.first().map_or(0, |a| a.0);
+        bridge(ka, kb, out);
+    }
+    let (first, last) = (&fitted[0], &fitted[fitted.len() - 1]);
+    let (&(kf, af), &(kl, al)) = (
+        first.2.first().unwrap_or(&(0, 0.0)),
+        last.2.last().unwrap_or(&(0, 0.0)),
+    );
+    if *closed {
+        if fitted.len() == 1 && first.2.len() >= 2 {
+            // A closed run on one contour spans from its last kept anchor round to its first.
+            let (contour, base) = (first.0, first.1);
+            let len = samples.rings[contour].2;
+            let steps = m - kl + kf;
+            let af = af + len;
+            for j in 1..steps {
+                out[idx[(kl + j) % m]] =
+                    samples.at(contour, base + al + (af - al) * j as f64 / steps as f64);
+            }
+            return;
+        }
+        if fitted.len() >= 2 {
+            bridge(kl, kf, out);
+            return;
+        }
     }
     // Points before the first and after the last kept anchor continue along the contour with
     // the carried spacing (monotone, so never onto one another).
-    let (Some(&(first, af)), Some(&(last, al))) = (keep.first(), keep.last()) else {
-        return;
-    };
     let mut a = al;
-    for k in last + 1..m {
+    for k in kl + 1..m {
         a += (carried[idx[k]] - carried[idx[k - 1]]).hypot();
-        out[idx[k]] = samples.at(contour, base + a);
+        out[idx[k]] = samples.at(last.0, last.1 + a);
     }
     let mut a = af;
-    for k in (0..first).rev() {
+    for k in (0..kf).rev() {
         a -= (carried[idx[k + 1]] - carried[idx[k]]).hypot();
-        out[idx[k]] = samples.at(contour, base + a);
+        out[idx[k]] = samples.at(first.0, first.1 + a);
     }
+}
+
+/// The nearest point to `p` on the polyline `line` (at least one point).
+fn nearest_on_polyline(line: &[Point], p: Point) -> Point {
+    if line.len() < 2 {
+        return line[0];
+    }
+    let mut best = (f64::INFINITY, line[0]);
+    for w in line.windows(2) {
+        let ab = w[1] - w[0];
+        let l2 = ab.hypot2();
+        let t = if l2 > 0.0 {
+            ((p - w[0]).dot(ab) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let q = w[0].lerp(w[1], t);
+        let d = (p - q).hypot2();
+        if d < best.0 {
+            best = (d, q);
+        }
+    }
+    best.1
+}
+
+/// Distance from `o` along the unit direction `u` to the first crossing of `rings`.
+fn ray_to_boundary(rings: &[Polygon], o: Point, u: Vec2) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for ring in rings {
+        let n = ring.len();
+        for i in 0..n {
+            let (a, b) = (ring[i], ring[(i + 1) % n]);
+            let e = b - a;
+            let den = u.cross(e);
+            if den.abs() < 1e-12 {
+                continue;
+            }
+            let ao = a - o;
+            let t = ao.cross(e) / den;
+            let s = ao.cross(u) / den;
+            if t > 1e-9 && (0.0..=1.0).contains(&s) && best.is_none_or(|b| t < b) {
+                best = Some(t);
+            }
+        }
+    }
+    best
+}
+
+/// A stroke rebuilt as its registered median swept with the glyph's own width (for strokes
+/// whose outline could not be fitted). Each vertex of the carried stroke keeps its direction
+/// from the nearest point of the carried median; its distance becomes the distance along that
+/// ray to the glyph's boundary where the template shows the vertex on the boundary and the ray
+/// meets it plausibly near (the glyph's strokes may merge where the template's do not), and
+/// otherwise the carried distance scaled by the stroke's typical ratio of the two.
+fn sweep(
+    carried: &[Point],
+    median: &[Point],
+    visible: &[bool],
+    outline: &Outline,
+) -> Option<Vec<Point>> {
+    if median.is_empty() {
+        return None;
+    }
+    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+    let rays: Vec<(Point, Vec2, f64, Option<f64>)> = carried
+        .iter()
+        .zip(visible)
+        .map(|(&p, &vis)| {
+            let m = nearest_on_polyline(median, p);
+            let d = (p - m).hypot();
+            if d < 1e-6 {
+                return (m, Vec2::ZERO, 0.0, None);
+            }
+            let u = (p - m) / d;
+            let hit = if vis && crate::triangulate::winding(&rings, m) != 0 {
+                ray_to_boundary(&outline.contours, m, u)
+            } else {
+                None
+            };
+            (m, u, d, hit)
+        })
+        .collect();
+    let mut ratios: Vec<f64> = rays
+        .iter()
+        .filter(|r| r.2 > 3.0)
+        .filter_map(|r| r.3.map(|h| h / r.2))
+        .collect();
+    if ratios.is_empty() {
+        return None;
+    }
+    ratios.sort_by(|a, b| a.total_cmp(b));
+    let q = ratios[ratios.len() / 2].clamp(0.4, 3.0);
+    Some(
+        rays.iter()
+            .map(|&(m, u, d, hit)| {
+                let r = match hit {
+                    Some(h) if h <= 1.6 * q * d + 4.0 => h,
+                    _ => q * d,
+                };
+                m + u * r
+            })
+            .collect(),
+    )
 }
 
 /// Cuts `outline` (a glyph in the template box) into the strokes of `template`.
@@ -705,6 +898,7 @@ pub fn decompose(
     }
 
     let grid = SampleGrid::new(&samples, 16.0);
+    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
     // 3. Register each stroke to its part of the outline.
     let mut strokes = Vec::with_capacity(template.strokes.len());
     for (s, st) in template.strokes.iter().enumerate() {
@@ -739,7 +933,16 @@ pub fn decompose(
             .iter()
             .map(|run| {
                 let mut o = c.clone();
-                fit_run(run, c, &normals, &st.key_points, &samples, &snap, &mut o);
+                fit_run(
+                    run,
+                    c,
+                    &normals,
+                    &st.key_points,
+                    &samples,
+                    &snap,
+                    &rings,
+                    &mut o,
+                );
                 o
             })
             .collect();
@@ -800,11 +1003,20 @@ pub fn decompose(
         if reverted {
             warnings.push(Warning::SelfIntersecting { stroke: s });
         }
+        // What stands in for a failed fit: the median swept with the glyph's width, or failing
+        // that the carried template stroke.
+        let stand_in = || {
+            sweep(c, &medians[s], &st.visible, outline)
+                .filter(|p| ok(p))
+                .unwrap_or_else(|| c.clone())
+        };
         if !is_simple(&out) || signed_area(&out) <= 0.0 {
-            out = c.clone();
-        } else if !ok(&out) && ok(c) {
-            // Nothing fitted stays inside the glyph: the carried template stroke does.
-            out = c.clone();
+            out = stand_in();
+        } else if out == *c || !ok(&out) {
+            let alt = stand_in();
+            if ok(&alt) {
+                out = alt;
+            }
         }
         // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
         // point hidden in the template's font but exposed in this one) moves onto the outline.
