@@ -11,7 +11,7 @@
 //!    evenly along the real outline between them (a visible stretch may pass from one contour
 //!    to another inside the glyph, where this font's strokes join and the template's do not);
 //!    hidden points follow the visible ones. A stroke whose outline cannot be fitted that way is
-//!    rebuilt as its registered median swept with the glyph's own width ([`sweep`]), and only
+//!    rebuilt as its registered median swept with the glyph's own width (`sweep`), and only
 //!    failing that kept as the field carried it.
 //!
 //! The result has one polygon per template stroke with exactly the template's vertex count, so
