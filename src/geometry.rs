@@ -213,19 +213,57 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
         )
     };
     let (px0, py0, px1, py1) = bbox(p);
+    // Only the rings near p matter, and only their part inside p's box (a margin wide): the
+    // overlay's cost grows with the glyph's whole outline otherwise.
+    let m = 1.0;
+    let window = (px0 - m, py0 - m, px1 + m, py1 + m);
     let near: Vec<Polygon> = rings
         .iter()
         .filter(|r| {
             let (x0, y0, x1, y1) = bbox(r);
             x0 <= px1 && px0 <= x1 && y0 <= py1 && py0 <= y1
         })
-        .cloned()
+        .map(|r| clip_to_box(r, window))
+        .filter(|r| r.len() >= 3)
         .collect();
     if near.is_empty() {
         return 0.0;
     }
     let a = to_rings(std::slice::from_ref(&p.to_vec()));
     shapes_area(&a.overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
+}
+
+/// A ring clipped to the box (x0, y0, x1, y1) (Sutherland–Hodgman, one side at a time). Every
+/// point strictly inside the box keeps its winding number; where the ring leaves the box its
+/// clipped copy runs along the box's side, so a ring may come back with edges doubled there.
+pub fn clip_to_box(ring: &[Point], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Polygon {
+    let mut cur: Vec<Point> = ring.to_vec();
+    // Each side: signed distance inside (≥ 0) and the crossing of an edge with it.
+    let sides: [&dyn Fn(Point) -> f64; 4] = [
+        &|p: Point| p.x - x0,
+        &|p: Point| x1 - p.x,
+        &|p: Point| p.y - y0,
+        &|p: Point| y1 - p.y,
+    ];
+    for side in sides {
+        if cur.is_empty() {
+            break;
+        }
+        let n = cur.len();
+        let mut next = Vec::with_capacity(n + 4);
+        for i in 0..n {
+            let (a, b) = (cur[i], cur[(i + 1) % n]);
+            let (da, db) = (side(a), side(b));
+            if da >= 0.0 {
+                next.push(a);
+            }
+            if (da >= 0.0) != (db >= 0.0) {
+                next.push(a.lerp(b, da / (da - db)));
+            }
+        }
+        cur = next;
+    }
+    cur
 }
 
 /// Intersection over union of two filled regions, computed exactly with polygon booleans.
