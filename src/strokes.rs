@@ -109,14 +109,19 @@ pub struct Decomposition {
 pub struct DecomposeParams {
     pub affine: CpdParams,
     pub nonrigid: CpdParams,
+    /// A second registration (affine, non-rigid) tried when the first one's strokes
+    /// reconstruct the glyph with an IoU below `retry_below`; the better of the two is kept.
+    /// CPD finds a local optimum, and a glyph far from its template can fall into a wrong one.
+    pub retry: Option<(CpdParams, CpdParams)>,
+    pub retry_below: f64,
 }
 
 impl Default for DecomposeParams {
     fn default() -> Self {
-        DecomposeParams {
+        let (affine, nonrigid) = (
             // Placement has aligned the ink boxes: start at a misalignment of ~0.3 (about 75
             // template units), not at the spread of the whole character.
-            affine: CpdParams {
+            CpdParams {
                 w: 0.1,
                 max_iterations: 50,
                 tolerance: 1e-5,
@@ -124,7 +129,7 @@ impl Default for DecomposeParams {
                 ridge: 0.01,
                 ..CpdParams::default()
             },
-            nonrigid: CpdParams {
+            CpdParams {
                 w: 0.1,
                 beta: 1.0,
                 lambda: 2.0,
@@ -134,6 +139,25 @@ impl Default for DecomposeParams {
                 sigma2: Some(0.03),
                 ridge: 0.0,
             },
+        );
+        DecomposeParams {
+            affine,
+            nonrigid,
+            // The second try keeps the affine part nearer the identity and the field stiffer.
+            // Measured on the first 1000 hanzi of WenQuanYi Micro Hei and AR PL SungtiL GB it
+            // raises the IoU mean by 0.004 and 0.005 and the 5th percentile by 0.02 for 10 %
+            // more time; as the first try it does worse than the pair together.
+            retry: Some((
+                CpdParams {
+                    ridge: 0.1,
+                    ..affine
+                },
+                CpdParams {
+                    lambda: 4.0,
+                    ..nonrigid
+                },
+            )),
+            retry_below: 0.9,
         }
     }
 }
@@ -816,6 +840,37 @@ pub fn decompose(
     if outline.is_empty() {
         return Err(DecomposeError::EmptyGlyph);
     }
+    let clock = std::time::Instant::now();
+    let skel = skeleton(outline);
+    let skeleton_time = clock.elapsed().as_secs_f64();
+    if skel.points.len() < 3 {
+        return Err(DecomposeError::NoSkeleton);
+    }
+    let mut best = register_and_fit(template, outline, &skel, &params.affine, &params.nonrigid);
+    if let Some((affine, nonrigid)) = params.retry.filter(|_| best.iou < params.retry_below) {
+        let other = register_and_fit(template, outline, &skel, &affine, &nonrigid);
+        let spent = [best.timings, other.timings];
+        if other.iou > best.iou {
+            best = other;
+        }
+        for (k, t) in best.timings.iter_mut().enumerate() {
+            *t = spent[0][k] + spent[1][k];
+        }
+    }
+    best.timings[0] = skeleton_time;
+    best.skeleton = skel;
+    Ok(best)
+}
+
+/// One registration of the template to the skeleton and the strokes fitted after it (the
+/// returned skeleton is left empty; the caller has it).
+fn register_and_fit(
+    template: &Template,
+    outline: &Outline,
+    skel: &Skeleton,
+    affine: &CpdParams,
+    nonrigid: &CpdParams,
+) -> Decomposition {
     let mut warnings = Vec::new();
     let mut timings = [0.0; 4];
     let mut clock = std::time::Instant::now();
@@ -824,11 +879,6 @@ pub fn decompose(
         clock = std::time::Instant::now();
     };
     // 1. Register medians to the skeleton: affine, then non-rigid.
-    let skel = skeleton(outline);
-    lap(0, &mut timings);
-    if skel.points.len() < 3 {
-        return Err(DecomposeError::NoSkeleton);
-    }
     let x: Vec<Point> = thin(
         &skel.points.iter().map(|p| p.0).collect::<Vec<_>>(),
         MAX_SKELETON_POINTS,
@@ -839,14 +889,14 @@ pub fn decompose(
         .flat_map(|s| s.median.iter().copied())
         .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
-    let (aff, st) = cpd::affine(&x, &y, &params.affine);
+    let (aff, st) = cpd::affine(&x, &y, affine);
     let mut iterations = [st.iterations, 0];
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "affine" });
     }
     lap(1, &mut timings);
     let ya: Vec<Point> = y.iter().map(|p| aff.apply(*p)).collect();
-    let (field, _, st) = cpd::nonrigid(&x, &ya, &params.nonrigid);
+    let (field, _, st) = cpd::nonrigid(&x, &ya, nonrigid);
     iterations[1] = st.iterations;
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "non-rigid" });
@@ -1032,14 +1082,14 @@ pub fn decompose(
     let fidelity = iou(&strokes, &outline.contours);
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
-    Ok(Decomposition {
+    Decomposition {
         strokes,
         iou: fidelity,
         warnings,
-        skeleton: skel,
+        skeleton: Skeleton::default(),
         medians,
         labels,
         timings,
         iterations,
-    })
+    }
 }

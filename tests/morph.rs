@@ -162,9 +162,9 @@ fn t0_and_t1_reproduce_source_and_target() {
         .map(|g| g.ch)
         .collect();
     for (k, input, mean_floor, p5_floor) in [
-        // Measured: Kaiti (the templates' own style) 0.965 / 0.950, WenQuanYi 0.932 / 0.802.
+        // Measured: Kaiti (the templates' own style) 0.965 / 0.953, WenQuanYi 0.945 / 0.852.
         (0, &source, 0.955, 0.94),
-        (1, &target, 0.92, 0.78),
+        (1, &target, 0.935, 0.83),
     ] {
         let file = parse_bytes(out.fonts[k].clone());
         let written = Font::parse(&file).unwrap();
@@ -178,6 +178,7 @@ fn t0_and_t1_reproduce_source_and_target() {
             .collect();
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let p5 = zimorph::compare::percentile(&ious, 5.0);
+        eprintln!("t={k}: stroke glyphs IoU mean {mean:.4} p5 {p5:.4}");
         assert!(
             mean >= mean_floor && p5 >= p5_floor,
             "t={k}: stroke glyphs IoU mean {mean:.4} p5 {p5:.4}"

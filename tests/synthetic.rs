@@ -43,11 +43,11 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU) floors: measured mild 0.941 / 0.971, medium 0.860 /
-    // 0.958, strong 0.683 / 0.896 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
+    // (correct share, mean stroke IoU) floors: measured mild 0.959 / 0.972, medium 0.882 /
+    // 0.963, strong 0.727 / 0.923 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
     for (s, (correct, mean)) in figures
         .iter()
-        .zip([(0.92, 0.96), (0.83, 0.95), (0.64, 0.88)])
+        .zip([(0.94, 0.965), (0.86, 0.955), (0.70, 0.91)])
     {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
