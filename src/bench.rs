@@ -521,6 +521,51 @@ pub fn morph(
 /// into a synthetic style at each strength and decomposed; the share of characters whose every
 /// stroke is found (IoU ≥ 0.8 against the true stroke), mean per-stroke IoU, time per character,
 /// and the characters most often wrong.
+/// Draws the synthetic style `strength` of `chars` decomposed (to `output`, SVG) and lists
+/// the strokes found wrong (IoU against the true stroke below the correct threshold).
+pub fn synthetic_drawing(chars: &str, strength: &str, output: &Path) -> Result<String> {
+    use crate::synthetic::{trial, Strength, CORRECT_IOU};
+    let strength = Strength::WITH_BASELINE
+        .into_iter()
+        .find(|s| s.name() == strength)
+        .ok_or_else(|| {
+            crate::Error::Argument(format!(
+                "--strength {strength}: use none, mild, medium or strong"
+            ))
+        })?;
+    let templates = Templates::embedded()?;
+    crate::atomic::check_output(output, &[])?;
+    let results = crate::synthetic::drawings(templates, chars, strength);
+    crate::atomic::write_atomic(
+        output,
+        crate::draw::decomposition_sheet(&results).as_bytes(),
+    )?;
+    let params = crate::strokes::DecomposeParams::default();
+    let mut out = String::new();
+    for r in &results {
+        let Some(t) = &r.template else { continue };
+        let tr = trial(r.ch, t, strength, &params);
+        let wrong: Vec<String> = tr
+            .stroke_iou
+            .iter()
+            .enumerate()
+            .filter(|(_, &v)| v < CORRECT_IOU)
+            .map(|(k, v)| format!("stroke {} IoU {v:.2}", k + 1))
+            .collect();
+        let _ = writeln!(
+            out,
+            "{}: {}",
+            r.ch,
+            if wrong.is_empty() {
+                "all strokes correct".to_string()
+            } else {
+                wrong.join(", ")
+            }
+        );
+    }
+    Ok(out)
+}
+
 pub fn synthetic(limit: Option<usize>) -> Result<String> {
     use crate::synthetic::{summarise, trial, Strength, Trial};
     let templates = Templates::embedded()?;

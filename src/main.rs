@@ -519,24 +519,10 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
                 },
         } => match draw {
             None => print!("{}", zimorph::bench::synthetic(limit)?),
-            Some(chars) => {
-                use zimorph::synthetic::Strength;
-                let strength = Strength::WITH_BASELINE
-                    .into_iter()
-                    .find(|s| s.name() == strength)
-                    .ok_or_else(|| {
-                        zimorph::Error::Argument(format!(
-                            "--strength {strength}: use none, mild, medium or strong"
-                        ))
-                    })?;
-                let templates = zimorph::template::Templates::embedded()?;
-                let results = zimorph::synthetic::drawings(templates, &chars, strength);
-                zimorph::atomic::check_output(&output, &[])?;
-                zimorph::atomic::write_atomic(
-                    &output,
-                    zimorph::draw::decomposition_sheet(&results).as_bytes(),
-                )?;
-            }
+            Some(chars) => print!(
+                "{}",
+                zimorph::bench::synthetic_drawing(&chars, &strength, &output)?
+            ),
         },
         Command::Bench {
             what: BenchWhat::Templates { kaiti, data },

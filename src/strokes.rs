@@ -1012,10 +1012,22 @@ fn register_and_fit(
         // of the visible outline can seem to cross them.
         // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
         // with much of its area outside has snapped across a counter or onto another stroke.
+        // The same candidate is often judged twice (when chosen, and again below); the last
+        // few verdicts are kept, since the overlay behind them is the costly part.
+        let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
         let ok = |p: &[Point]| {
-            is_simple(p)
+            if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
+                return *v;
+            }
+            let v = is_simple(p)
                 && signed_area(p) > 0.0
-                && outside_share(p, &outline.contours) <= MAX_OUTSIDE
+                && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
+            let mut cache = verdicts.borrow_mut();
+            if cache.len() >= 4 {
+                cache.remove(0);
+            }
+            cache.push((p.to_vec(), v));
+            v
         };
         let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
             let followed = follow_hidden(c, &p, &st.visible);
