@@ -376,6 +376,63 @@ fn clamp_inside(
         .collect()
 }
 
+/// How far a visible vertex left inside the glyph is pushed out to the outline (template
+/// units), and how far from its outward normal (degrees). Measured on the first 1000 hanzi of
+/// WenQuanYi Micro Hei: 25 units raise the reconstruction IoU mean from 0.949 to 0.955, 40 to
+/// 0.956, 60 to 0.957; the synthetic styles' stroke accuracy is best at 25–40.
+const PUSH_DISTANCE: f64 = 40.0;
+const PUSH_ANGLE: f64 = 25.0;
+
+/// The polygon with every vertex that the template shows on the boundary, but that lies inside
+/// the glyph here, moved outwards onto the outline: to the nearest sample ahead of it (within
+/// [`PUSH_ANGLE`] of its outward normal and [`PUSH_DISTANCE`]) that faces the same way. Such vertices are
+/// left where a stroke of this font is longer or wider than the template's (an end cap, a
+/// corner), and the part of the glyph beyond them would belong to no stroke.
+fn push_out(
+    poly: &[Point],
+    visible: &[bool],
+    rings: &[&[Point]],
+    grid: &SampleGrid,
+    samples: &Samples,
+) -> Vec<Point> {
+    let normals = vertex_normals(poly);
+    let cos_max = PUSH_ANGLE.to_radians().cos();
+    let pd = PUSH_DISTANCE;
+    poly.iter()
+        .zip(visible)
+        .zip(&normals)
+        .map(|((&p, &vis), &n)| {
+            if !vis {
+                return p;
+            }
+            if let Some(q) = grid.nearest(samples, p) {
+                if (q - p).hypot() <= 2.0 {
+                    return p;
+                }
+            }
+            if crate::triangulate::winding(rings, p) == 0 {
+                return p;
+            }
+            let mut best: Option<(f64, Point)> = None;
+            grid.within(p, pd, |i| {
+                let q = samples.pts[i];
+                let d = q - p;
+                let l = d.hypot();
+                if l < 1e-9 || l > pd {
+                    return;
+                }
+                if d.dot(n) / l >= cos_max
+                    && samples.normal[i].dot(n) >= 0.5
+                    && best.is_none_or(|b| l < b.0)
+                {
+                    best = Some((l, q));
+                }
+            });
+            best.map_or(p, |b| b.1)
+        })
+        .collect()
+}
+
 /// A uniform grid over the outline samples for nearest-sample queries.
 struct SampleGrid {
     origin: Point,
@@ -422,6 +479,31 @@ impl SampleGrid {
             cols,
             rows,
             cells,
+        }
+    }
+
+    /// Calls `f` with every sample in the cells within `r` of `p` (a superset of the samples
+    /// within `r`).
+    fn within(&self, p: Point, r: f64, mut f: impl FnMut(usize)) {
+        if self.cols == 0 {
+            return;
+        }
+        let cell =
+            |v: f64, o: f64, n: usize| (((v - o) / self.cell).floor().max(0.0) as usize).min(n - 1);
+        let (cx0, cx1) = (
+            cell(p.x - r, self.origin.x, self.cols),
+            cell(p.x + r, self.origin.x, self.cols),
+        );
+        let (cy0, cy1) = (
+            cell(p.y - r, self.origin.y, self.rows),
+            cell(p.y + r, self.origin.y, self.rows),
+        );
+        for cy in cy0..=cy1 {
+            for cx in cx0..=cx1 {
+                for &i in &self.cells[cy * self.cols + cx] {
+                    f(i as usize);
+                }
+            }
         }
     }
 
@@ -1085,6 +1167,12 @@ fn register_and_fit(
         let clamped = clamp_inside(&out, outline, &grid, &samples);
         if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
             out = clamped;
+        }
+        // Where this font's stroke is longer or wider than the template's, its end or corner
+        // goes out to the outline.
+        let pushed = push_out(&out, &st.visible, &rings, &grid, &samples);
+        if pushed != out && ok(&pushed) {
+            out = pushed;
         }
         if signed_area(&out).abs() < 1.0 {
             warnings.push(Warning::StrokeCollapsed { stroke: s });

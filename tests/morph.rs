@@ -162,9 +162,9 @@ fn t0_and_t1_reproduce_source_and_target() {
         .map(|g| g.ch)
         .collect();
     for (k, input, mean_floor, p5_floor) in [
-        // Measured: Kaiti (the templates' own style) 0.965 / 0.953, WenQuanYi 0.945 / 0.852.
+        // Measured: Kaiti (the templates' own style) 0.966 / 0.954, WenQuanYi 0.952 / 0.874.
         (0, &source, 0.955, 0.94),
-        (1, &target, 0.935, 0.83),
+        (1, &target, 0.94, 0.85),
     ] {
         let file = parse_bytes(out.fonts[k].clone());
         let written = Font::parse(&file).unwrap();

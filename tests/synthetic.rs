@@ -43,11 +43,11 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU) floors: measured mild 0.959 / 0.972, medium 0.882 /
-    // 0.963, strong 0.727 / 0.923 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
+    // (correct share, mean stroke IoU) floors: measured mild 0.967 / 0.972, medium 0.904 /
+    // 0.965, strong 0.782 / 0.935 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
     for (s, (correct, mean)) in figures
         .iter()
-        .zip([(0.94, 0.965), (0.86, 0.955), (0.70, 0.91)])
+        .zip([(0.95, 0.965), (0.88, 0.96), (0.75, 0.92)])
     {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
