@@ -627,6 +627,14 @@ fn longest_increasing(v: &[f64]) -> Vec<usize> {
     out
 }
 
+/// Anchors of a visible run kept on one contour: the contour, the arc length the positions are
+/// measured from, and the kept anchors (position in the run, arc from `base`), in order.
+struct Group {
+    contour: usize,
+    base: f64,
+    keep: Vec<(usize, f64)>,
+}
+
 /// Fits one visible run of a carried stroke polygon onto the real outline. Its anchors (run
 /// ends and key points) are snapped; consecutive anchors on one contour form a group, and in
 /// each group the anchors in order along the contour are kept and the points between them are
@@ -634,6 +642,7 @@ fn longest_increasing(v: &[f64]) -> Vec<usize> {
 /// glyph's strokes join differently from the template's (an edge running past a counter, then
 /// along the outside): the points between two groups go straight from one to the other. Points
 /// before the first and after the last group continue along their contour.
+#[allow(clippy::too_many_arguments)] // the stroke's carried data and the glyph's outline, apart
 fn fit_run(
     run: &(Vec<usize>, bool),
     carried: &[Point],
@@ -669,8 +678,7 @@ fn fit_run(
             from = i;
         }
     }
-    // Per kept group: contour, arc base, and its kept anchors (position in run, arc from base).
-    let mut fitted: Vec<(usize, f64, Vec<(usize, f64)>)> = Vec::new();
+    let mut fitted: Vec<Group> = Vec::new();
     for group in groups {
         let contour = samples.contour[group[0].1];
         let len = samples.rings[contour].2;
@@ -694,19 +702,27 @@ fn fit_run(
             }
         }
         if !keep.is_empty() {
-            fitted.push((contour, base, keep));
+            fitted.push(Group {
+                contour,
+                base,
+                keep,
+            });
         }
     }
     // A lone anchor on a contour between others is more likely a stray snap than a passage.
     if fitted.len() > 1 {
-        fitted.retain(|g| g.2.len() >= 2);
+        fitted.retain(|g| g.keep.len() >= 2);
     }
     // A passage between contours runs inside the glyph (under a joining stroke); one that
     // would cut across a counter or outside means a group snapped where it should not: the
     // smaller of the two goes.
-    let end_point = |g: &(usize, f64, Vec<(usize, f64)>), last: bool| {
-        let a = if last { g.2[g.2.len() - 1].1 } else { g.2[0].1 };
-        samples.at(g.0, g.1 + a)
+    let end_point = |g: &Group, last: bool| {
+        let a = if last {
+            g.keep[g.keep.len() - 1].1
+        } else {
+            g.keep[0].1
+        };
+        samples.at(g.contour, g.base + a)
     };
     let inside = |a: Point, b: Point| {
         [0.25, 0.5, 0.75]
@@ -731,7 +747,7 @@ fn fit_run(
             break;
         };
         let j = (i + 1) % n;
-        let drop = if fitted[i].2.len() < fitted[j].2.len() {
+        let drop = if fitted[i].keep.len() < fitted[j].keep.len() {
             i
         } else {
             j
@@ -741,7 +757,12 @@ fn fit_run(
     if fitted.is_empty() {
         return;
     }
-    for (contour, base, keep) in &fitted {
+    for Group {
+        contour,
+        base,
+        keep,
+    } in &fitted
+    {
         for w in keep.windows(2) {
             let ((ka, aa), (kb, ab)) = (w[0], w[1]);
             let steps = kb - ka;
@@ -769,19 +790,19 @@ fn fit_run(
         }
     };
     for w in fitted.windows(2) {
-        let ka = w[0].2.last().map_or(0, |a| a.0);
-        let kb = w[1].2.first().map_or(0, |a| a.0);
+        let ka = w[0].keep.last().map_or(0, |a| a.0);
+        let kb = w[1].keep.first().map_or(0, |a| a.0);
         bridge(ka, kb, out);
     }
     let (first, last) = (&fitted[0], &fitted[fitted.len() - 1]);
     let (&(kf, af), &(kl, al)) = (
-        first.2.first().unwrap_or(&(0, 0.0)),
-        last.2.last().unwrap_or(&(0, 0.0)),
+        first.keep.first().unwrap_or(&(0, 0.0)),
+        last.keep.last().unwrap_or(&(0, 0.0)),
     );
     if *closed {
-        if fitted.len() == 1 && first.2.len() >= 2 {
+        if fitted.len() == 1 && first.keep.len() >= 2 {
             // A closed run on one contour spans from its last kept anchor round to its first.
-            let (contour, base) = (first.0, first.1);
+            let (contour, base) = (first.contour, first.base);
             let len = samples.rings[contour].2;
             let steps = m - kl + kf;
             let af = af + len;
@@ -801,12 +822,12 @@ fn fit_run(
     let mut a = al;
     for k in kl + 1..m {
         a += (carried[idx[k]] - carried[idx[k - 1]]).hypot();
-        out[idx[k]] = samples.at(last.0, last.1 + a);
+        out[idx[k]] = samples.at(last.contour, last.base + a);
     }
     let mut a = af;
     for k in (0..kf).rev() {
         a -= (carried[idx[k + 1]] - carried[idx[k]]).hypot();
-        out[idx[k]] = samples.at(first.0, first.1 + a);
+        out[idx[k]] = samples.at(first.contour, first.base + a);
     }
 }
 
