@@ -223,6 +223,31 @@ pub fn compatible_triangulation(a: &[Point], b: &[Point]) -> Option<Vec<[u32; 3]
     compatible(a, b).ok()
 }
 
+/// Every triangulation of the polygon pair `a`, `b` that [`compatible_triangulation`] would
+/// consider and that is valid in both (each polygon's own constrained Delaunay triangulation,
+/// then ear clipping in both at once), without repeats: the choices a glyph has when the one
+/// in use folds over between the ends.
+pub fn compatible_triangulations(a: &[Point], b: &[Point]) -> Vec<Vec<[u32; 3]>> {
+    let n = a.len();
+    if n < 3 || b.len() != n {
+        return Vec::new();
+    }
+    let (sa, sb) = (signed_area(a), signed_area(b));
+    if sa * sb <= 0.0 {
+        return Vec::new();
+    }
+    let mut out: Vec<Vec<[u32; 3]>> = Vec::new();
+    let own = [a, b]
+        .into_iter()
+        .filter_map(|p| triangulate_polygon(p).ok());
+    for tris in own.chain(ear_clip_both(a, b, sa < 0.0)) {
+        if tris.iter().all(|t| valid_in(a, b, t)) && !out.contains(&tris) {
+            out.push(tris);
+        }
+    }
+    out
+}
+
 /// [`compatible_triangulation`], or on failure the polygons' own triangulations that were
 /// tried (for the caller to salvage the valid part of).
 fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3]>>> {
@@ -300,6 +325,36 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn the_alternatives_are_distinct_valid_triangulations_and_none_for_a_mirror() {
+        // An L in two poses: the source's and the target's own triangulations differ.
+        let a = pts(&[
+            (0.0, 0.0),
+            (100.0, 0.0),
+            (100.0, 20.0),
+            (20.0, 20.0),
+            (20.0, 100.0),
+            (0.0, 100.0),
+        ]);
+        let b = pts(&[
+            (0.0, 0.0),
+            (120.0, 10.0),
+            (118.0, 32.0),
+            (25.0, 25.0),
+            (30.0, 90.0),
+            (5.0, 95.0),
+        ]);
+        let alts = compatible_triangulations(&a, &b);
+        assert!(!alts.is_empty());
+        for (k, t) in alts.iter().enumerate() {
+            assert_eq!(t.len(), a.len() - 2);
+            assert!(all_valid(&a, &b, t));
+            assert!(!alts[..k].contains(t), "a repeat");
+        }
+        let mirror: Vec<Point> = a.iter().map(|p| Point::new(-p.x, p.y)).collect();
+        assert!(compatible_triangulations(&a, &mirror).is_empty());
     }
 
     fn all_valid(a: &[Point], b: &[Point], tris: &[[u32; 3]]) -> bool {

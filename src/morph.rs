@@ -25,7 +25,7 @@ use crate::fit::fit_rings;
 use crate::generic::generic_mesh;
 use crate::geometry::union;
 use crate::input::{Font, FontFile, Glyph};
-use crate::mesh::{stroke_mesh, Mesh, MeshReport};
+use crate::mesh::{compatible_triangulations, stroke_mesh, Mesh, MeshReport};
 use crate::outline::Outline;
 use crate::output::{build_font, point_count, FontMeta, Metrics, OutGlyph};
 use crate::placement::Placement;
@@ -519,6 +519,17 @@ impl<'a> Morph<'a> {
                                     (mesh, arap, check) = (m, a, c);
                                 }
                             }
+                            // Strokes that fold over get another triangulation if one helps.
+                            if check.folds_at.is_some() && check.detour <= MAX_DETOUR {
+                                if let Some((m, a, c)) = unfold(&mesh, &arap) {
+                                    report.warnings.push(if c.folds_at.is_some() {
+                                        "strokes retriangulated to fold over less".into()
+                                    } else {
+                                        "strokes retriangulated to avoid a fold-over".into()
+                                    });
+                                    (mesh, arap, check) = (m, a, c);
+                                }
+                            }
                             seconds[3] += clock.elapsed().as_secs_f64();
                             report.folds_at = check.folds_at;
                             report.detour = check.detour;
@@ -747,6 +758,65 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
     }
     check.detour = check.detours.iter().copied().fold(0.0, f64::max);
     check
+}
+
+/// Gives the rings (strokes or contours) that fold over between the ends another triangulation
+/// valid in both shapes, one ring at a time, keeping a change only when it lowers the number of
+/// inverted triangles over [`FOLD_CHECK`] without making any path swing. The triangulation
+/// decides the as-rigid-as-possible path (eqs. 1–6 fit each triangle's own rotation), so the
+/// same two shapes can fold over with one and not with another. Returns the mended mesh with
+/// its interpolator and check, or `None` if no change helped.
+fn unfold(mesh: &Mesh, arap: &Interpolator) -> Option<(Mesh, Interpolator, PathCheck)> {
+    let folds = |m: &Mesh, a: &Interpolator| -> usize {
+        FOLD_CHECK
+            .iter()
+            .map(|&t| inverted(&m.source, &a.at(t), &m.tris).len())
+            .sum()
+    };
+    let ring_of = |v: u32| mesh.rings.partition_point(|&s| s <= v as usize) - 1;
+    let mut folding: Vec<usize> = FOLD_CHECK
+        .iter()
+        .flat_map(|&t| inverted(&mesh.source, &arap.at(t), &mesh.tris))
+        .filter_map(|i| {
+            let r = ring_of(mesh.tris[i][0]);
+            mesh.tris[i].iter().all(|&v| ring_of(v) == r).then_some(r)
+        })
+        .collect();
+    folding.sort_unstable();
+    folding.dedup();
+    let mut best: Option<(Mesh, Interpolator, PathCheck)> = None;
+    let mut worst = folds(mesh, arap);
+    for r in folding {
+        let base = best.as_ref().map_or(mesh, |b| &b.0);
+        let (lo, hi) = (base.rings[r], base.rings[r + 1]);
+        let inside = |t: &[u32; 3]| t.iter().all(|&v| (lo..hi).contains(&(v as usize)));
+        let current: Vec<[u32; 3]> = base.tris.iter().copied().filter(|t| inside(t)).collect();
+        let mut chosen = None;
+        for local in compatible_triangulations(&base.source[lo..hi], &base.target[lo..hi]) {
+            let tris: Vec<[u32; 3]> = local.iter().map(|t| t.map(|v| v + lo as u32)).collect();
+            if tris == current {
+                continue;
+            }
+            let mut trial = base.clone();
+            trial.tris.retain(|t| !inside(t));
+            trial.tris.extend(tris);
+            let Ok(a) = Interpolator::new(&trial.source, &trial.target, &trial.tris) else {
+                continue;
+            };
+            let n = folds(&trial, &a);
+            if n < worst {
+                let c = check_path(&trial, &a);
+                if c.detour <= MAX_DETOUR {
+                    worst = n;
+                    chosen = Some((trial, a, c));
+                }
+            }
+        }
+        if let Some(c) = chosen {
+            best = Some(c);
+        }
+    }
+    best
 }
 
 /// Takes the rings (strokes or contours) whose as-rigid-as-possible path swings more than
