@@ -521,7 +521,7 @@ impl<'a> Morph<'a> {
                             }
                             // Strokes that fold over get another triangulation if one helps.
                             if check.folds_at.is_some() && check.detour <= MAX_DETOUR {
-                                if let Some((m, a, c)) = unfold(&mesh, &arap) {
+                                if let Some((m, a, c)) = unfold(&mesh, &check) {
                                     report.warnings.push(if c.folds_at.is_some() {
                                         "strokes retriangulated to fold over less".into()
                                     } else {
@@ -714,6 +714,10 @@ impl<'a> Morph<'a> {
 struct PathCheck {
     /// The first t at which a triangle is inverted.
     folds_at: Option<f64>,
+    /// Inverted triangles counted at every t (one triangle inverted at two t counts twice).
+    inversions: usize,
+    /// The triangles inverted at some t (indices into the mesh's list, ascending).
+    folded: Vec<usize>,
     /// Per vertex, the farthest it strays from the straight line between its two ends
     /// (template-box units, 1024 per em).
     detours: Vec<f64>,
@@ -739,14 +743,19 @@ impl PathCheck {
 fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
     let mut check = PathCheck {
         folds_at: None,
+        inversions: 0,
+        folded: Vec::new(),
         detour: 0.0,
         detours: vec![0.0; mesh.source.len()],
     };
     for &t in &FOLD_CHECK {
         let pts = arap.at(t);
-        if check.folds_at.is_none() && !inverted(&mesh.source, &pts, &mesh.tris).is_empty() {
+        let bad = inverted(&mesh.source, &pts, &mesh.tris);
+        if check.folds_at.is_none() && !bad.is_empty() {
             check.folds_at = Some(t);
         }
+        check.inversions += bad.len();
+        check.folded.extend(bad);
         for (((p, a), b), d) in pts
             .iter()
             .zip(&mesh.source)
@@ -756,6 +765,8 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
             *d = d.max((*p - a.lerp(*b, t)).hypot());
         }
     }
+    check.folded.sort_unstable();
+    check.folded.dedup();
     check.detour = check.detours.iter().copied().fold(0.0, f64::max);
     check
 }
@@ -766,18 +777,12 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
 /// decides the as-rigid-as-possible path (eqs. 1–6 fit each triangle's own rotation), so the
 /// same two shapes can fold over with one and not with another. Returns the mended mesh with
 /// its interpolator and check, or `None` if no change helped.
-fn unfold(mesh: &Mesh, arap: &Interpolator) -> Option<(Mesh, Interpolator, PathCheck)> {
-    let folds = |m: &Mesh, a: &Interpolator| -> usize {
-        FOLD_CHECK
-            .iter()
-            .map(|&t| inverted(&m.source, &a.at(t), &m.tris).len())
-            .sum()
-    };
+fn unfold(mesh: &Mesh, check: &PathCheck) -> Option<(Mesh, Interpolator, PathCheck)> {
     let ring_of = |v: u32| mesh.rings.partition_point(|&s| s <= v as usize) - 1;
-    let mut folding: Vec<usize> = FOLD_CHECK
+    let mut folding: Vec<usize> = check
+        .folded
         .iter()
-        .flat_map(|&t| inverted(&mesh.source, &arap.at(t), &mesh.tris))
-        .filter_map(|i| {
+        .filter_map(|&i| {
             let r = ring_of(mesh.tris[i][0]);
             mesh.tris[i].iter().all(|&v| ring_of(v) == r).then_some(r)
         })
@@ -785,7 +790,7 @@ fn unfold(mesh: &Mesh, arap: &Interpolator) -> Option<(Mesh, Interpolator, PathC
     folding.sort_unstable();
     folding.dedup();
     let mut best: Option<(Mesh, Interpolator, PathCheck)> = None;
-    let mut worst = folds(mesh, arap);
+    let mut worst = check.inversions;
     for r in folding {
         let base = best.as_ref().map_or(mesh, |b| &b.0);
         let (lo, hi) = (base.rings[r], base.rings[r + 1]);
@@ -803,13 +808,10 @@ fn unfold(mesh: &Mesh, arap: &Interpolator) -> Option<(Mesh, Interpolator, PathC
             let Ok(a) = Interpolator::new(&trial.source, &trial.target, &trial.tris) else {
                 continue;
             };
-            let n = folds(&trial, &a);
-            if n < worst {
-                let c = check_path(&trial, &a);
-                if c.detour <= MAX_DETOUR {
-                    worst = n;
-                    chosen = Some((trial, a, c));
-                }
+            let c = check_path(&trial, &a);
+            if c.inversions < worst && c.detour <= MAX_DETOUR {
+                worst = c.inversions;
+                chosen = Some((trial, a, c));
             }
         }
         if let Some(c) = chosen {
