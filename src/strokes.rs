@@ -397,7 +397,6 @@ fn push_out(
 ) -> Vec<Point> {
     let normals = vertex_normals(poly);
     let cos_max = PUSH_ANGLE.to_radians().cos();
-    let pd = PUSH_DISTANCE;
     poly.iter()
         .zip(visible)
         .zip(&normals)
@@ -414,11 +413,11 @@ fn push_out(
                 return p;
             }
             let mut best: Option<(f64, Point)> = None;
-            grid.within(p, pd, |i| {
+            grid.within(p, PUSH_DISTANCE, |i| {
                 let q = samples.pts[i];
                 let d = q - p;
                 let l = d.hypot();
-                if l < 1e-9 || l > pd {
+                if l < 1e-9 || l > PUSH_DISTANCE {
                     return;
                 }
                 if d.dot(n) / l >= cos_max
@@ -632,7 +631,18 @@ fn longest_increasing(v: &[f64]) -> Vec<usize> {
 struct Group {
     contour: usize,
     base: f64,
+    /// Never empty.
     keep: Vec<(usize, f64)>,
+}
+
+impl Group {
+    fn first(&self) -> (usize, f64) {
+        self.keep[0]
+    }
+
+    fn last(&self) -> (usize, f64) {
+        self.keep[self.keep.len() - 1]
+    }
 }
 
 /// Fits one visible run of a carried stroke polygon onto the real outline. Its anchors (run
@@ -717,11 +727,7 @@ fn fit_run(
     // would cut across a counter or outside means a group snapped where it should not: the
     // smaller of the two goes.
     let end_point = |g: &Group, last: bool| {
-        let a = if last {
-            g.keep[g.keep.len() - 1].1
-        } else {
-            g.keep[0].1
-        };
+        let a = if last { g.last().1 } else { g.first().1 };
         samples.at(g.contour, g.base + a)
     };
     let inside = |a: Point, b: Point| {
@@ -790,15 +796,10 @@ fn fit_run(
         }
     };
     for w in fitted.windows(2) {
-        let ka = w[0].keep.last().map_or(0, |a| a.0);
-        let kb = w[1].keep.first().map_or(0, |a| a.0);
-        bridge(ka, kb, out);
+        bridge(w[0].last().0, w[1].first().0, out);
     }
     let (first, last) = (&fitted[0], &fitted[fitted.len() - 1]);
-    let (&(kf, af), &(kl, al)) = (
-        first.keep.first().unwrap_or(&(0, 0.0)),
-        last.keep.last().unwrap_or(&(0, 0.0)),
-    );
+    let ((kf, af), (kl, al)) = (first.first(), last.last());
     if *closed {
         if fitted.len() == 1 && first.keep.len() >= 2 {
             // A closed run on one contour spans from its last kept anchor round to its first.
