@@ -524,7 +524,7 @@ pub fn morph(
 /// Draws the synthetic style `strength` of `chars` decomposed (to `output`, SVG) and lists
 /// the strokes found wrong (IoU against the true stroke below the correct threshold).
 pub fn synthetic_drawing(chars: &str, strength: &str, output: &Path) -> Result<String> {
-    use crate::synthetic::{trial, Strength, CORRECT_IOU};
+    use crate::synthetic::{Strength, CORRECT_IOU};
     let strength = Strength::WITH_BASELINE
         .into_iter()
         .find(|s| s.name() == strength)
@@ -535,33 +535,27 @@ pub fn synthetic_drawing(chars: &str, strength: &str, output: &Path) -> Result<S
         })?;
     let templates = Templates::embedded()?;
     crate::atomic::check_output(output, &[])?;
-    let results = crate::synthetic::drawings(templates, chars, strength);
+    let (results, ious): (Vec<_>, Vec<_>) = crate::synthetic::drawings(templates, chars, strength)
+        .into_iter()
+        .unzip();
     crate::atomic::write_atomic(
         output,
         crate::draw::decomposition_sheet(&results).as_bytes(),
     )?;
-    let params = crate::strokes::DecomposeParams::default();
     let mut out = String::new();
-    for r in &results {
-        let Some(t) = &r.template else { continue };
-        let tr = trial(r.ch, t, strength, &params);
-        let wrong: Vec<String> = tr
-            .stroke_iou
+    for (r, ious) in results.iter().zip(&ious) {
+        let wrong: Vec<String> = ious
             .iter()
             .enumerate()
             .filter(|(_, &v)| v < CORRECT_IOU)
             .map(|(k, v)| format!("stroke {} IoU {v:.2}", k + 1))
             .collect();
-        let _ = writeln!(
-            out,
-            "{}: {}",
-            r.ch,
-            if wrong.is_empty() {
-                "all strokes correct".to_string()
-            } else {
-                wrong.join(", ")
-            }
-        );
+        let verdict = match (&r.result, wrong.is_empty()) {
+            (Err(e), _) => format!("not decomposed: {e}"),
+            (Ok(_), true) => "all strokes correct".to_string(),
+            (Ok(_), false) => wrong.join(", "),
+        };
+        let _ = writeln!(out, "{}: {verdict}", r.ch);
     }
     Ok(out)
 }

@@ -282,26 +282,29 @@ impl Trial {
 
 /// Makes the synthetic glyph of `template` at `strength`, decomposes it, and scores each
 /// stroke against its truth.
+/// Per stroke, the IoU of the stroke found against the true one (a stroke with no true
+/// outline counts as found).
+fn stroke_ious(found: &[Polygon], truth: &[Vec<Polygon>]) -> Vec<f64> {
+    found
+        .iter()
+        .zip(truth)
+        .map(|(found, real)| {
+            if real.is_empty() {
+                1.0
+            } else {
+                iou(std::slice::from_ref(found), real)
+            }
+        })
+        .collect()
+}
+
 pub fn trial(ch: char, template: &Template, strength: Strength, params: &DecomposeParams) -> Trial {
     let clock = std::time::Instant::now();
     let style = Style::new(ch, strength);
     let truth = style.strokes(template);
     let outline = Outline::from_path(&glyph(&truth), Affine::IDENTITY);
     let (stroke_iou, error) = match decompose(template, &outline, params) {
-        Ok(d) => (
-            d.strokes
-                .iter()
-                .zip(&truth)
-                .map(|(found, real)| {
-                    if real.is_empty() {
-                        1.0
-                    } else {
-                        iou(std::slice::from_ref(found), real)
-                    }
-                })
-                .collect(),
-            None,
-        ),
+        Ok(d) => (stroke_ious(&d.strokes, &truth), None),
         Err(e) => (Vec::new(), Some(e.to_string())),
     };
     Trial {
@@ -380,13 +383,14 @@ mod tests {
     }
 }
 
-/// The synthetic glyphs of `chars` at `strength` with their decompositions, for
-/// [`crate::draw::decomposition_sheet`].
+/// The synthetic glyphs of `chars` at `strength` with their decompositions (for
+/// [`crate::draw::decomposition_sheet`]) and each found stroke's IoU against its true stroke
+/// (empty when the glyph could not be decomposed).
 pub fn drawings(
     templates: &crate::template::Templates,
     chars: &str,
     strength: Strength,
-) -> Vec<crate::decompose::GlyphResult> {
+) -> Vec<(crate::decompose::GlyphResult, Vec<f64>)> {
     chars
         .chars()
         .filter_map(|ch| templates.get(ch).map(|t| (ch, t)))
@@ -395,13 +399,18 @@ pub fn drawings(
             let outline = Outline::from_path(&glyph(&truth), Affine::IDENTITY);
             let result = decompose(&template, &outline, &DecomposeParams::default())
                 .map_err(|e| e.to_string());
-            crate::decompose::GlyphResult {
+            let ious = result
+                .as_ref()
+                .map(|d| stroke_ious(&d.strokes, &truth))
+                .unwrap_or_default();
+            let r = crate::decompose::GlyphResult {
                 ch,
                 template: Some(template),
                 outline: Some(outline),
                 result,
                 read_time: 0.0,
-            }
+            };
+            (r, ious)
         })
         .collect()
 }
