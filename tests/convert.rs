@@ -89,7 +89,7 @@ fn every_test_font_converts_to_a_valid_faithful_font() {
 fn cubic_to_quadratic_conversion_stays_within_tolerance() {
     // Before rounding, every point of the quadratic outline of every FandolHei glyph lies within
     // the conversion tolerance (0.1 unit; the requirement is 0.5) of the cubic outline.
-    let file = FontFile::open(font_path(FANDOL).to_str().unwrap()).unwrap();
+    let file = open_font(FANDOL);
     let font = Font::parse(&file).unwrap();
     let mut checked = 0;
     for entry in Charset::gb2312().entries {
@@ -144,7 +144,7 @@ fn a_finer_grid_brings_cff_glyphs_closer() {
         String::from_utf8_lossy(&run.stderr)
     );
     assert_font_valid(&out);
-    let a = FontFile::open(font_path(FANDOL).to_str().unwrap()).unwrap();
+    let a = open_font(FANDOL);
     let a = Font::parse(&a).unwrap();
     let b = FontFile::open(out.to_str().unwrap()).unwrap();
     let b = Font::parse(&b).unwrap();

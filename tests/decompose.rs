@@ -6,12 +6,12 @@ mod common;
 use common::*;
 use zimorph::compare::percentile;
 use zimorph::decompose::{decompose_chars, font_hanzi};
-use zimorph::input::{Font, FontFile};
+use zimorph::input::Font;
 use zimorph::placement::Placement;
 use zimorph::template::Templates;
 
 fn run(name: &str) -> (Vec<zimorph::decompose::GlyphResult>, Placement) {
-    let file = FontFile::open(font_path(name).to_str().unwrap()).unwrap();
+    let file = open_font(name);
     let font = Font::parse(&file).unwrap();
     let placement = Placement::estimate(&font);
     let chars = font_hanzi(&font);
@@ -124,7 +124,7 @@ fn decompose_draws_a_sheet() {
 
 #[test]
 fn decomposition_is_the_same_on_any_number_of_threads() {
-    let file = FontFile::open(font_path(SONG).to_str().unwrap()).unwrap();
+    let file = open_font(SONG);
     let font = Font::parse(&file).unwrap();
     let placement = Placement::estimate(&font);
     let chars: Vec<char> = font_hanzi(&font).into_iter().step_by(7).collect();

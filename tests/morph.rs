@@ -78,10 +78,7 @@ fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
         // leave it blank.
         let cmap = code_points(&verdict, "cmap");
         let empty = code_points(&verdict, "empty_mapped");
-        let (fa, fb) = (
-            FontFile::open(font_path(a).to_str().unwrap()).unwrap(),
-            FontFile::open(font_path(b).to_str().unwrap()).unwrap(),
-        );
+        let (fa, fb) = (open_font(a), open_font(b));
         let (fa, fb) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
         let blank = |f: &Font, c: char| {
             f.glyph_for_char(c)
@@ -147,10 +144,7 @@ fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
 
 #[test]
 fn t0_and_t1_reproduce_source_and_target() {
-    let (fa, fb) = (
-        FontFile::open(font_path(KAI).to_str().unwrap()).unwrap(),
-        FontFile::open(font_path(HEI).to_str().unwrap()).unwrap(),
-    );
+    let (fa, fb) = (open_font(KAI), open_font(HEI));
     let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
     let charset = Charset::gb2312();
     let out = morph_fonts(&source, &target, &[0.0, 1.0], &options(charset.clone())).unwrap();
@@ -244,17 +238,14 @@ fn t_outside_0_to_1_and_bad_fonts_are_refused_and_nothing_is_written() {
     let report = dir.join("out.json");
     let (a, b) = (font_path(KAI), font_path(HEI));
     for t in ["1.5", "-0.1", "nan"] {
-        let run = zimorph(&[
-            "morph",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "-t",
+        let run = morph_cli(
+            &a,
+            &b,
             t,
-            "-o",
-            out.to_str().unwrap(),
-            "--report",
-            report.to_str().unwrap(),
-        ]);
+            &out,
+            "gb2312",
+            &["--report", report.to_str().unwrap()],
+        );
         assert!(!run.status.success(), "t={t} accepted");
         let err = String::from_utf8_lossy(&run.stderr);
         assert!(err.contains("outside 0..1"), "t={t}: {err}");
@@ -389,10 +380,7 @@ fn a_family_is_one_font_per_t_each_the_same_bytes_as_morph_and_exit_codes_tell_f
 #[test]
 fn a_panic_inside_one_glyph_becomes_a_named_fallback_and_the_font_is_still_made() {
     use zimorph::morph::run_glyphs;
-    let (fa, fb) = (
-        FontFile::open(font_path(KAI).to_str().unwrap()).unwrap(),
-        FontFile::open(font_path(HEI).to_str().unwrap()).unwrap(),
-    );
+    let (fa, fb) = (open_font(KAI), open_font(HEI));
     let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
     let ts = [0.5];
     let opts = options(Charset::parse("chars:永国字").unwrap());

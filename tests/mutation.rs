@@ -196,7 +196,7 @@ fn run_case(
 #[test]
 fn a_thousand_corrupted_fonts_give_a_clear_error_or_a_valid_font_and_never_a_panic() {
     let templates = Templates::embedded().unwrap();
-    let good_file = FontFile::open(font_path(HEI).to_str().unwrap()).unwrap();
+    let good_file = open_font(HEI);
     let good = Font::parse(&good_file).unwrap();
     let mut cases = Vec::new();
     for (k, name) in [KAI, SONG, HEI, FANDOL].iter().enumerate() {

@@ -5,7 +5,7 @@ mod common;
 use common::*;
 use kurbo::Point;
 use zimorph::geometry::{iou, signed_area, Polygon};
-use zimorph::input::{Font, FontFile};
+use zimorph::input::Font;
 use zimorph::template::Templates;
 use zimorph::template_build::is_simple;
 use zimorph::triangulate::triangle_area;
@@ -95,7 +95,7 @@ fn all_6763_templates_are_valid_meshes() {
 #[test]
 fn template_union_equals_the_kaiti_glyph() {
     let t = Templates::embedded().unwrap();
-    let file = FontFile::open(font_path(KAI).to_str().unwrap()).unwrap();
+    let file = open_font(KAI);
     let font = Font::parse(&file).unwrap();
     let mut worst = (1.0, ' ');
     let mut n = 0;

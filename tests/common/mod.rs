@@ -19,6 +19,11 @@ pub fn font_path(name: &str) -> PathBuf {
     root().join("fonts-test").join(name)
 }
 
+/// A test font, opened.
+pub fn open_font(name: &str) -> zimorph::input::FontFile {
+    zimorph::input::FontFile::open(font_path(name).to_str().unwrap()).unwrap()
+}
+
 /// The characters the test fonts were subset to.
 pub fn test_chars() -> String {
     std::fs::read_to_string(root().join("fonts-test/chars.txt"))
