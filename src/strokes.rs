@@ -23,7 +23,7 @@ use crate::geometry::{iou, signed_area, Polygon};
 use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
-use crate::template_build::is_simple;
+use crate::template_build::{is_simple, stays_simple};
 use kurbo::{Point, Vec2};
 
 /// Outline sample spacing for cutting and snapping.
@@ -430,6 +430,129 @@ fn push_out(
             best.map_or(p, |b| b.1)
         })
         .collect()
+}
+
+/// The most vertices a loop may have for [`untangle`] to straighten it.
+const MAX_LOOP: usize = 12;
+
+/// The polygon with each small loop straightened, if that makes it simple.
+///
+/// Where two sides of a stroke are fitted to the outline of a stroke much thinner than the
+/// template's, or a run's end meets a hidden part, the polygon can cross itself in a small
+/// loop: edges i and j cross, and the few vertices between them double back. Those vertices
+/// are laid evenly on the straight line between the loop's ends; the rest of the fit is kept,
+/// where otherwise a whole run would go back to the carried template.
+fn untangle(poly: &[Point]) -> Option<Vec<Point>> {
+    let n = poly.len();
+    let mut p = poly.to_vec();
+    for _ in 0..8 {
+        let Some((i, j)) = crate::template_build::first_crossing(&p) else {
+            return (signed_area(&p) > 0.0).then_some(p);
+        };
+        if i == j {
+            return None;
+        }
+        // The loop is the shorter of the vertices i+1..=j and j+1..=i (round the ring); it is
+        // laid on the line from the vertex before it to the vertex after it.
+        let inner = j - i;
+        let (first, count) = if inner <= n - inner {
+            (i + 1, inner)
+        } else {
+            (j + 1, n - inner)
+        };
+        if count > MAX_LOOP || count + 2 > n {
+            return None;
+        }
+        let a = p[(first + n - 1) % n];
+        let b = p[(first + count) % n];
+        for k in 0..count {
+            p[(first + k) % n] = a.lerp(b, (k + 1) as f64 / (count + 1) as f64);
+        }
+    }
+    None
+}
+
+/// Convex corners of the outline sharper than this (turn, degrees) must belong to a stroke.
+const CORNER_TURN: f64 = 35.0;
+/// How far a stroke vertex may move to take an uncovered corner (template units).
+const CORNER_REACH: f64 = 60.0;
+
+/// Every sharp convex corner of the glyph that no stroke covers is taken by the stroke nearest
+/// to it: that stroke's nearest vertex moves onto the corner, if the stroke stays simple, inside
+/// the glyph and covers more of it.
+///
+/// A Heiti or Songti stroke ends square, a serif has corners; the template's Kaiti strokes end
+/// round. The fit snaps the cap's vertices to the outline near the cap, but the corner itself
+/// falls between two of them, and the triangle beyond their chord is left to no stroke.
+fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
+    let rings: Vec<&[Point]> = strokes.iter().map(|s| s.as_slice()).collect();
+    let mut wanted: Vec<Point> = Vec::new();
+    let cos = CORNER_TURN.to_radians().cos();
+    for c in &outline.contours {
+        let n = c.len();
+        for i in 0..n {
+            let (a, q, b) = (c[(i + n - 1) % n], c[i], c[(i + 1) % n]);
+            let (d0, d1) = ((q - a).normalize(), (b - q).normalize());
+            if d0.cross(d1) <= 0.0 || d0.dot(d1) >= cos {
+                continue; // concave, or not sharp
+            }
+            // A point just inside the corner, on its bisector.
+            let inward = Vec2::new(-d0.y - d1.y, d0.x + d1.x).normalize();
+            let probe = q + inward * 2.0;
+            if rings
+                .iter()
+                .all(|r| crate::triangulate::winding(&[r], probe) == 0)
+            {
+                wanted.push(q);
+            }
+        }
+    }
+    let mut simple: Vec<Option<bool>> = vec![None; strokes.len()];
+    // A vertex placed on one corner keeps it.
+    let mut placed: Vec<(usize, usize)> = Vec::new();
+    for q in wanted {
+        // The nearest vertex of any stroke within reach.
+        let mut best: Option<(f64, usize, usize)> = None;
+        for (s, poly) in strokes.iter().enumerate() {
+            for (v, &p) in poly.iter().enumerate() {
+                let d = (p - q).hypot();
+                if d <= CORNER_REACH && best.is_none_or(|b| d < b.0) && !placed.contains(&(s, v)) {
+                    best = Some((d, s, v));
+                }
+            }
+        }
+        let Some((_, s, v)) = best else { continue };
+        let poly = &strokes[s];
+        let n = poly.len();
+        let (prev, p, next) = (poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]);
+        // Moving one vertex changes the stroke by the triangle (prev, q, next) less the
+        // triangle (prev, p, next), as signed regions: the area it gains, and the part of
+        // that inside the glyph, need no overlay of the whole stroke.
+        let gained = signed_area(&[prev, q, next]) - signed_area(&[prev, p, next]);
+        let gained_inside = signed_inside(&[prev, q, next], &outline.contours)
+            - signed_inside(&[prev, p, next], &outline.contours);
+        if gained_inside <= 0.0
+            || gained - gained_inside > MAX_OUTSIDE * gained_inside
+            || !*simple[s].get_or_insert_with(|| is_simple(poly))
+            || !stays_simple(poly, v, q)
+        {
+            continue;
+        }
+        strokes[s][v] = q;
+        placed.push((s, v));
+    }
+}
+
+/// The area of triangle `t` inside the glyph, signed by the triangle's orientation.
+fn signed_inside(t: &[Point; 3], contours: &[Polygon]) -> f64 {
+    let a = signed_area(t);
+    if a.abs() < 1e-9 {
+        0.0
+    } else if a > 0.0 {
+        crate::geometry::overlap_area(t, contours)
+    } else {
+        -crate::geometry::overlap_area(&[t[0], t[2], t[1]], contours)
+    }
 }
 
 /// A uniform grid over the outline samples for nearest-sample queries.
@@ -1140,7 +1263,7 @@ fn register_and_fit(
             } else if ok(&p) {
                 Some(p)
             } else {
-                None
+                untangle(&followed).filter(|u| ok(u))
             }
         };
         let mut reverted = false;
@@ -1201,6 +1324,7 @@ fn register_and_fit(
         }
         strokes.push(out);
     }
+    take_corners(&mut strokes, outline);
     let fidelity = iou(&strokes, &outline.contours);
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
@@ -1213,5 +1337,81 @@ fn register_and_fit(
         labels,
         timings,
         iterations,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::iou;
+
+    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
+        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+            .map(|(x, y)| Point::new(x, y))
+            .to_vec()
+    }
+
+    /// A stroke outline with a small loop (three vertices doubling back) is straightened there
+    /// and kept elsewhere; a polygon crossed through its middle is not "repaired".
+    #[test]
+    fn small_loops_are_straightened_and_large_crossings_refused() {
+        let mut ring: Polygon = (0..=20).map(|k| Point::new(10.0 * k as f64, 0.0)).collect();
+        ring.extend((0..=20).rev().map(|k| Point::new(10.0 * k as f64, 30.0)));
+        // Vertices 5..=7 of the bottom side swing back behind vertex 4: a loop.
+        let mut looped = ring.clone();
+        looped[5] = Point::new(45.0, -8.0);
+        looped[6] = Point::new(32.0, -4.0);
+        looped[7] = Point::new(38.0, 2.0);
+        assert!(!is_simple(&looped));
+        let fixed = untangle(&looped).expect("a small loop is straightened");
+        assert!(is_simple(&fixed) && signed_area(&fixed) > 0.0);
+        assert_eq!(fixed.len(), looped.len());
+        let changed = (0..fixed.len()).filter(|&i| fixed[i] != looped[i]).count();
+        assert!(changed <= 4, "{changed} vertices moved");
+
+        // A figure eight: both halves far larger than any loop the fit leaves.
+        let mut bow: Polygon = (0..=20)
+            .map(|k| Point::new(10.0 * k as f64, 1.5 * k as f64))
+            .collect();
+        bow.extend((0..=20).map(|k| Point::new(200.0 - 10.0 * k as f64, 1.5 * k as f64 - 0.5)));
+        assert!(!is_simple(&bow));
+        assert_eq!(untangle(&bow), None);
+    }
+
+    /// A square stroke whose corners were cut (a round template cap fitted to a square end)
+    /// takes the glyph's corners back; a corner beyond the reach of every stroke is left.
+    #[test]
+    fn uncovered_corners_are_taken_by_the_nearest_stroke() {
+        let glyph = Outline {
+            contours: vec![square(0.0, 0.0, 100.0, 100.0)],
+        };
+        let cut: Polygon = [
+            (10.0, 0.0),
+            (50.0, 0.0),
+            (90.0, 0.0),
+            (100.0, 10.0),
+            (100.0, 90.0),
+            (90.0, 100.0),
+            (10.0, 100.0),
+            (0.0, 90.0),
+            (0.0, 10.0),
+        ]
+        .map(|(x, y)| Point::new(x, y))
+        .to_vec();
+        let mut strokes = vec![cut.clone()];
+        take_corners(&mut strokes, &glyph);
+        assert_eq!(strokes[0].len(), cut.len(), "the vertex count is kept");
+        let v = iou(&strokes, &glyph.contours);
+        assert!(v > 0.999, "every corner taken: IoU {v}");
+        assert!(iou(&[cut], &glyph.contours) < 0.99);
+
+        // A stroke far from the corner it does not cover leaves it.
+        let glyph = Outline {
+            contours: vec![square(0.0, 0.0, 400.0, 100.0)],
+        };
+        let short = square(0.0, 0.0, 200.0, 100.0);
+        let mut strokes = vec![short.clone()];
+        take_corners(&mut strokes, &glyph);
+        assert_eq!(strokes[0], short);
     }
 }

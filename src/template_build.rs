@@ -613,14 +613,17 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 /// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
 /// points.
 pub fn is_simple(poly: &[Point]) -> bool {
+    poly.len() >= 3 && first_crossing(poly).is_none()
+}
+
+/// The first pair of edges (i, j), i < j, of a closed polygon that are not adjacent and touch
+/// or cross; (i, i) where edge i has no length. Edge i runs from vertex i to vertex i + 1.
+pub fn first_crossing(poly: &[Point]) -> Option<(usize, usize)> {
     let n = poly.len();
-    if n < 3 {
-        return false;
-    }
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         if a == b {
-            return false;
+            return Some((i, i));
         }
         for j in i + 1..n {
             if j == i + 1 || (i == 0 && j == n - 1) {
@@ -635,11 +638,36 @@ pub fn is_simple(poly: &[Point]) -> bool {
                 continue;
             }
             if segments_cross(a, b, c, d) {
-                return false;
+                return Some((i, j));
             }
         }
     }
-    true
+    None
+}
+
+/// Whether the simple polygon `poly` stays simple with vertex `v` moved to `q`: only the two
+/// edges at `v` change, so only they are tested, against every edge they do not share a vertex
+/// with (O(n) where [`is_simple`] is O(n²)).
+pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
+    let n = poly.len();
+    let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
+    if q == prev || q == next || poly.iter().any(|&p| p == q) {
+        return false;
+    }
+    let crosses = |a: Point, b: Point, skip: [usize; 3]| {
+        (0..n).filter(|j| !skip.contains(j)).any(|j| {
+            let (c, d) = (poly[j], poly[(j + 1) % n]);
+            !(a.x.max(b.x) < c.x.min(d.x)
+                || c.x.max(d.x) < a.x.min(b.x)
+                || a.y.max(b.y) < c.y.min(d.y)
+                || c.y.max(d.y) < a.y.min(b.y))
+                && segments_cross(a, b, c, d)
+        })
+    };
+    // Edge j runs from vertex j to j + 1; the new edges are v − 1 → v and v → v + 1.
+    let (e1, e2) = ((v + n - 1) % n, v);
+    n == 3
+        || !(crosses(prev, q, [(v + n - 2) % n, e1, e2]) || crosses(q, next, [e1, e2, (v + 1) % n]))
 }
 
 fn dist_to_ring(ring: &[Point], p: Point) -> f64 {
@@ -773,4 +801,47 @@ fn connect(strokes: &[StrokeTemplate], a: usize, b: usize) -> [VertexRef; 3] {
         tri.swap(1, 2);
     }
     tri
+}
+
+#[cfg(test)]
+mod simple_tests {
+    use super::*;
+
+    /// For a simple polygon, the O(n) test of one moved vertex agrees with the full test.
+    #[test]
+    fn stays_simple_agrees_with_is_simple() {
+        let star: Vec<Point> = (0..12)
+            .map(|k| {
+                let a = k as f64 / 12.0 * std::f64::consts::TAU;
+                let r = if k % 2 == 0 { 100.0 } else { 40.0 };
+                Point::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        assert!(is_simple(&star));
+        let mut seed = 7u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 33) as f64 / (1u64 << 31) as f64) * 240.0 - 120.0
+        };
+        let (mut crossing, mut fine) = (0, 0);
+        for k in 0..2000 {
+            let v = k % star.len();
+            let q = Point::new(rand(), rand());
+            let mut moved = star.clone();
+            moved[v] = q;
+            let full = is_simple(&moved);
+            assert_eq!(stays_simple(&star, v, q), full, "vertex {v} to {q:?}");
+            if full {
+                fine += 1;
+            } else {
+                crossing += 1;
+            }
+        }
+        assert!(
+            crossing > 100 && fine > 100,
+            "{crossing} crossing, {fine} simple"
+        );
+    }
 }

@@ -100,6 +100,29 @@ fn the_template_font_is_cut_into_the_template_strokes() {
     );
 }
 
+/// Fonts unlike the templates' Kaiti: the 0.97 / 0.90 is not reached by all of them yet,
+/// so these are regression floors just under the figures measured on these subsets
+/// (WenQuanYi 0.972 / 0.894, FandolHei 0.969 / 0.896, SungtiL 0.946 / 0.852).
+#[test]
+fn other_styles_are_reconstructed_by_their_strokes() {
+    for (name, mean_floor, p5_floor) in
+        [(HEI, 0.965, 0.88), (FANDOL, 0.96, 0.88), (SONG, 0.94, 0.84)]
+    {
+        let (results, _) = run(name);
+        let ious: Vec<f64> = results
+            .iter()
+            .filter_map(|r| r.result.as_ref().ok())
+            .map(|d| d.iou)
+            .collect();
+        let mean = ious.iter().sum::<f64>() / ious.len() as f64;
+        let p5 = percentile(&ious, 5.0);
+        assert!(
+            mean >= mean_floor && p5 >= p5_floor,
+            "{name}: reconstruction IoU mean {mean:.4} p5 {p5:.4}"
+        );
+    }
+}
+
 #[test]
 fn decompose_draws_a_sheet() {
     let dir = scratch("decompose-svg");

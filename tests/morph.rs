@@ -156,9 +156,9 @@ fn t0_and_t1_reproduce_source_and_target() {
         .map(|g| g.ch)
         .collect();
     for (k, input, mean_floor, p5_floor) in [
-        // Measured: Kaiti (the templates' own style) 0.966 / 0.954, WenQuanYi 0.952 / 0.874.
-        (0, &source, 0.955, 0.94),
-        (1, &target, 0.94, 0.85),
+        // Measured: Kaiti (the templates' own style) 0.968 / 0.958, WenQuanYi 0.968 / 0.896.
+        (0, &source, 0.965, 0.95),
+        (1, &target, 0.96, 0.88),
     ] {
         let file = parse_bytes(out.fonts[k].clone());
         let written = Font::parse(&file).unwrap();

@@ -43,11 +43,11 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU) floors: measured mild 0.967 / 0.972, medium 0.904 /
-    // 0.965, strong 0.782 / 0.935 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
+    // (correct share, mean stroke IoU) floors: measured mild 0.963 / 0.976, medium 0.908 /
+    // 0.970, strong 0.782 / 0.937 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
     for (s, (correct, mean)) in figures
         .iter()
-        .zip([(0.95, 0.965), (0.88, 0.96), (0.75, 0.92)])
+        .zip([(0.95, 0.97), (0.89, 0.965), (0.77, 0.93)])
     {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
