@@ -651,7 +651,7 @@ pub fn first_crossing(poly: &[Point]) -> Option<(usize, usize)> {
 pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
     let n = poly.len();
     let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
-    if q == prev || q == next || poly.iter().any(|&p| p == q) {
+    if poly.contains(&q) {
         return false;
     }
     let crosses = |a: Point, b: Point, skip: [usize; 3]| {
