@@ -351,11 +351,8 @@ pub fn morph(
     let (sf, tf) = (FontFile::open(source_arg)?, FontFile::open(target_arg)?);
     let (source, target) = (Font::parse(&sf)?, Font::parse(&tf)?);
     let opts = MorphOptions {
-        charset: charset.clone(),
-        family_name: None,
         jobs,
-        progress: false,
-        strict: false,
+        ..MorphOptions::new(charset.clone())
     };
     let t0 = Instant::now();
     let result = morph_fonts(&source, &target, &[0.0, 0.5, 1.0], &opts)?;

@@ -30,6 +30,10 @@ enum Command {
         /// Write a JSON report: per glyph the method, fidelity, mesh repairs and warnings.
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Fit accuracy of the outlines, in font units per 1000 units per em: smaller is closer
+        /// to the morphed shape and makes a larger font.
+        #[arg(long, default_value_t = zimorph::morph::FIT_ACCURACY, allow_negative_numbers = true)]
+        accuracy: f64,
         /// Family name of the output font (default: made from the inputs' names and t).
         #[arg(long)]
         family_name: Option<String>,
@@ -58,6 +62,10 @@ enum Command {
         /// Write a JSON report (one for the whole family).
         #[arg(long)]
         report: Option<PathBuf>,
+        /// Fit accuracy of the outlines, in font units per 1000 units per em: smaller is closer
+        /// to the morphed shape and makes a larger font.
+        #[arg(long, default_value_t = zimorph::morph::FIT_ACCURACY, allow_negative_numbers = true)]
+        accuracy: f64,
         /// Family name stem; each font is named "STEM T" (default: made from the inputs' names).
         #[arg(long)]
         family_name: Option<String>,
@@ -299,6 +307,7 @@ fn outcome(r: &zimorph::morph::MorphReport) -> Outcome {
 fn morph_options(
     args: &MorphArgs,
     family_name: Option<String>,
+    accuracy: f64,
 ) -> zimorph::Result<zimorph::morph::MorphOptions> {
     use std::io::IsTerminal;
     Ok(zimorph::morph::MorphOptions {
@@ -307,6 +316,7 @@ fn morph_options(
         jobs: args.jobs,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         strict: args.strict,
+        accuracy,
     })
 }
 
@@ -318,11 +328,12 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             t,
             output,
             report,
+            accuracy,
             family_name,
             common,
         } => {
             let quiet = common.quiet;
-            let opts = morph_options(&common, family_name)?;
+            let opts = morph_options(&common, family_name, accuracy)?;
             let r =
                 zimorph::morph::run_morph(&source, &target, t, &output, report.as_deref(), &opts)?;
             if !quiet {
@@ -338,6 +349,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             output,
             prefix,
             report,
+            accuracy,
             family_name,
             common,
         } => {
@@ -346,7 +358,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
                 Some(k) => zimorph::morph::family_ts(k)?,
                 None => t,
             };
-            let opts = morph_options(&common, family_name)?;
+            let opts = morph_options(&common, family_name, accuracy)?;
             let (r, paths) = zimorph::morph::run_family(
                 &source,
                 &target,
@@ -376,7 +388,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
         } => {
             let quiet = common.quiet;
             let opts = zimorph::variable::VariableOptions {
-                morph: morph_options(&common, family_name)?,
+                morph: morph_options(&common, family_name, zimorph::morph::FIT_ACCURACY)?,
                 max_masters: masters,
                 tolerance,
             };

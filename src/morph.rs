@@ -36,9 +36,13 @@ use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Fit accuracy of the output outlines, in font units per 1000 units per em. The writer's
-/// quadratic conversion and grid rounding add at most about half a unit more.
-pub const FIT_ACCURACY: f64 = 1.0;
+/// Default fit accuracy of the output outlines, in font units per 1000 units per em (the
+/// writer's quadratic conversion and grid rounding add at most about half a unit more).
+///
+/// The morphed boundary is a polygon; the fit trades closeness against points. Measured on
+/// AR PL KaitiM GB → WenQuanYi Micro Hei (all hanzi): accuracy 1.0 gives t = 0 IoU 0.968 and a
+/// t = 0.5 font 1.38 × the inputs' mean size; 0.8 gives 0.971 and 1.48 ×. `--accuracy` sets it.
+pub const FIT_ACCURACY: f64 = 0.8;
 
 /// A stroke morph is used only where the strokes reconstruct both glyphs at least this well
 /// (IoU of their union against the glyph): below it the strokes were not found, and morphing
@@ -219,6 +223,23 @@ pub struct MorphOptions {
     pub progress: bool,
     /// Refuse to make a font in which any glyph is a fallback.
     pub strict: bool,
+    /// Fit accuracy of the output outlines ([`FIT_ACCURACY`] is the default).
+    pub accuracy: f64,
+}
+
+impl MorphOptions {
+    /// The charset with every other option at its default: names made from the inputs, one
+    /// thread per core, no progress bar, fallbacks allowed, [`FIT_ACCURACY`].
+    pub fn new(charset: Charset) -> MorphOptions {
+        MorphOptions {
+            charset,
+            family_name: None,
+            jobs: None,
+            progress: false,
+            strict: false,
+            accuracy: FIT_ACCURACY,
+        }
+    }
 }
 
 /// One input font of a morph, with its placement and its map from the template box to output
@@ -253,6 +274,8 @@ pub struct Morph<'a> {
     pub templates: &'static Templates,
     pub params: DecomposeParams,
     pub upem: u16,
+    /// Fit accuracy of the outlines, in font units per 1000 units per em.
+    pub accuracy: f64,
 }
 
 /// The shape of a glyph prepared for interpolation.
@@ -322,6 +345,7 @@ impl<'a> Morph<'a> {
             templates: Templates::embedded()?,
             params: DecomposeParams::default(),
             upem,
+            accuracy: FIT_ACCURACY,
         })
     }
 
@@ -606,7 +630,7 @@ impl<'a> Morph<'a> {
                     .map(|r| r.into_iter().map(|q| to_out * q).collect())
                     .collect();
                 let mut path = BezPath::new();
-                fit_rings(&rings, FIT_ACCURACY * self.upem as f64 / 1000.0, &mut path);
+                fit_rings(&rings, self.accuracy * self.upem as f64 / 1000.0, &mut path);
                 path
             }
             Shape::Endpoints(a, b) => {
@@ -944,7 +968,9 @@ pub fn run_glyphs<'a, T: Send>(
     for &t in ts {
         check_t(t)?;
     }
-    let morph = Morph::new(source, target)?;
+    check_accuracy(opts.accuracy)?;
+    let mut morph = Morph::new(source, target)?;
+    morph.accuracy = opts.accuracy;
     let (slots, missing) = slots(&opts.charset, source, target);
     if slots.is_empty() {
         return Err(Error::NoGlyphs {
@@ -1118,6 +1144,18 @@ pub fn morph_fonts<'a>(
         fonts,
         report: run.report,
     })
+}
+
+/// Refuses a fit accuracy that is not a positive number of font units (per 1000 units per em)
+/// of at most 10: finer than 0.05 only adds points, coarser than 10 visibly blunts the glyphs.
+pub fn check_accuracy(a: f64) -> Result<()> {
+    if (0.05..=10.0).contains(&a) {
+        Ok(())
+    } else {
+        Err(Error::Argument(format!(
+            "--accuracy {a} is outside 0.05..10 (font units per 1000 units per em)"
+        )))
+    }
 }
 
 /// Refuses a t outside 0..=1: zimorph interpolates, it does not extrapolate.

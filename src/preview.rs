@@ -57,11 +57,11 @@ impl Sheet {
             .map(|k| k as f64 / (frames - 1) as f64)
             .collect();
         let opts = MorphOptions {
-            charset: Charset::parse(&format!("chars:{}", list.iter().collect::<String>()))?,
-            family_name: None,
             jobs,
-            progress: false,
-            strict: false,
+            ..MorphOptions::new(Charset::parse(&format!(
+                "chars:{}",
+                list.iter().collect::<String>()
+            ))?)
         };
         let run = run_glyphs(
             source,

@@ -432,46 +432,6 @@ fn push_out(
         .collect()
 }
 
-/// The most vertices a loop may have for [`untangle`] to straighten it.
-const MAX_LOOP: usize = 12;
-
-/// The polygon with each small loop straightened, if that makes it simple.
-///
-/// Where two sides of a stroke are fitted to the outline of a stroke much thinner than the
-/// template's, or a run's end meets a hidden part, the polygon can cross itself in a small
-/// loop: edges i and j cross, and the few vertices between them double back. Those vertices
-/// are laid evenly on the straight line between the loop's ends; the rest of the fit is kept,
-/// where otherwise a whole run would go back to the carried template.
-fn untangle(poly: &[Point]) -> Option<Vec<Point>> {
-    let n = poly.len();
-    let mut p = poly.to_vec();
-    for _ in 0..8 {
-        let Some((i, j)) = crate::template_build::first_crossing(&p) else {
-            return (signed_area(&p) > 0.0).then_some(p);
-        };
-        if i == j {
-            return None;
-        }
-        // The loop is the shorter of the vertices i+1..=j and j+1..=i (round the ring); it is
-        // laid on the line from the vertex before it to the vertex after it.
-        let inner = j - i;
-        let (first, count) = if inner <= n - inner {
-            (i + 1, inner)
-        } else {
-            (j + 1, n - inner)
-        };
-        if count > MAX_LOOP || count + 2 > n {
-            return None;
-        }
-        let a = p[(first + n - 1) % n];
-        let b = p[(first + count) % n];
-        for k in 0..count {
-            p[(first + k) % n] = a.lerp(b, (k + 1) as f64 / (count + 1) as f64);
-        }
-    }
-    None
-}
-
 /// Convex corners of the outline sharper than this (turn, degrees) must belong to a stroke.
 const CORNER_TURN: f64 = 35.0;
 /// How far a stroke vertex may move to take an uncovered corner (template units).
@@ -1263,7 +1223,7 @@ fn register_and_fit(
             } else if ok(&p) {
                 Some(p)
             } else {
-                untangle(&followed).filter(|u| ok(u))
+                None
             }
         };
         let mut reverted = false;
@@ -1349,33 +1309,6 @@ mod tests {
         [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
             .map(|(x, y)| Point::new(x, y))
             .to_vec()
-    }
-
-    /// A stroke outline with a small loop (three vertices doubling back) is straightened there
-    /// and kept elsewhere; a polygon crossed through its middle is not "repaired".
-    #[test]
-    fn small_loops_are_straightened_and_large_crossings_refused() {
-        let mut ring: Polygon = (0..=20).map(|k| Point::new(10.0 * k as f64, 0.0)).collect();
-        ring.extend((0..=20).rev().map(|k| Point::new(10.0 * k as f64, 30.0)));
-        // Vertices 5..=7 of the bottom side swing back behind vertex 4: a loop.
-        let mut looped = ring.clone();
-        looped[5] = Point::new(45.0, -8.0);
-        looped[6] = Point::new(32.0, -4.0);
-        looped[7] = Point::new(38.0, 2.0);
-        assert!(!is_simple(&looped));
-        let fixed = untangle(&looped).expect("a small loop is straightened");
-        assert!(is_simple(&fixed) && signed_area(&fixed) > 0.0);
-        assert_eq!(fixed.len(), looped.len());
-        let changed = (0..fixed.len()).filter(|&i| fixed[i] != looped[i]).count();
-        assert!(changed <= 4, "{changed} vertices moved");
-
-        // A figure eight: both halves far larger than any loop the fit leaves.
-        let mut bow: Polygon = (0..=20)
-            .map(|k| Point::new(10.0 * k as f64, 1.5 * k as f64))
-            .collect();
-        bow.extend((0..=20).map(|k| Point::new(200.0 - 10.0 * k as f64, 1.5 * k as f64 - 0.5)));
-        assert!(!is_simple(&bow));
-        assert_eq!(untangle(&bow), None);
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)

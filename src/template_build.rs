@@ -613,17 +613,14 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 /// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
 /// points.
 pub fn is_simple(poly: &[Point]) -> bool {
-    poly.len() >= 3 && first_crossing(poly).is_none()
-}
-
-/// The first pair of edges (i, j), i < j, of a closed polygon that are not adjacent and touch
-/// or cross; (i, i) where edge i has no length. Edge i runs from vertex i to vertex i + 1.
-pub fn first_crossing(poly: &[Point]) -> Option<(usize, usize)> {
     let n = poly.len();
+    if n < 3 {
+        return false;
+    }
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
         if a == b {
-            return Some((i, i));
+            return false;
         }
         for j in i + 1..n {
             if j == i + 1 || (i == 0 && j == n - 1) {
@@ -638,11 +635,11 @@ pub fn first_crossing(poly: &[Point]) -> Option<(usize, usize)> {
                 continue;
             }
             if segments_cross(a, b, c, d) {
-                return Some((i, j));
+                return false;
             }
         }
     }
-    None
+    true
 }
 
 /// Whether the simple polygon `poly` stays simple with vertex `v` moved to `q`: only the two

@@ -71,13 +71,7 @@ pub struct VariableOptions {
 impl Default for VariableOptions {
     fn default() -> Self {
         VariableOptions {
-            morph: MorphOptions {
-                charset: crate::charset::Charset::gb2312(),
-                family_name: None,
-                jobs: None,
-                progress: false,
-                strict: false,
-            },
+            morph: MorphOptions::new(crate::charset::Charset::gb2312()),
             max_masters: 16,
             tolerance: 1.5,
         }

@@ -12,13 +12,7 @@ use zimorph::input::{Font, FontFile, FontSpec};
 use zimorph::morph::{morph_fonts, Method, MorphOptions, MIN_STROKE_IOU};
 
 fn options(charset: Charset) -> MorphOptions {
-    MorphOptions {
-        charset,
-        family_name: None,
-        jobs: None,
-        progress: false,
-        strict: false,
-    }
+    MorphOptions::new(charset)
 }
 
 /// The run wrote its output: exit 0 (every glyph morphed) or 3 (written, with fallbacks).
@@ -254,6 +248,14 @@ fn t_outside_0_to_1_and_bad_fonts_are_refused_and_nothing_is_written() {
             "t={t}: something was written"
         );
     }
+    // So is a fit accuracy that is not a usable number of font units.
+    for acc in ["0", "-1", "nan", "50"] {
+        let run = morph_cli(&a, &b, "0.5", &out, "gb2312", &["--accuracy", acc]);
+        assert!(!run.status.success(), "--accuracy {acc} accepted");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains("--accuracy"), "--accuracy {acc}: {err}");
+        assert!(!out.exists(), "--accuracy {acc}: something was written");
+    }
     // A truncated font: one line naming the file, no output.
     let bad = dir.join("truncated.ttf");
     let data = std::fs::read(&a).unwrap();
@@ -414,4 +416,27 @@ fn a_panic_inside_one_glyph_becomes_a_named_fallback_and_the_font_is_still_made(
     assert!(!run.items[k][0].path.elements().is_empty());
     assert_eq!(by_char('永').method, Method::Stroke);
     assert_eq!(by_char('字').method, Method::Stroke);
+}
+
+/// A coarser fit accuracy writes fewer points and strays farther from the morphed shape; a finer
+/// one the reverse (the user's trade between size and closeness).
+#[test]
+fn a_finer_fit_accuracy_is_closer_and_larger() {
+    let (fa, fb) = (open_font(KAI), open_font(HEI));
+    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+    let charset = Charset::parse("chars:永国的我字").unwrap();
+    let at = |accuracy: f64| {
+        let opts = MorphOptions {
+            accuracy,
+            ..options(charset.clone())
+        };
+        let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
+        let file = parse_bytes(out.fonts[0].clone());
+        let written = Font::parse(&file).unwrap();
+        let iou = compare_fonts(&source, &written, &charset).mean(None);
+        (out.fonts[0].len(), iou)
+    };
+    let (fine, coarse) = (at(0.3), at(3.0));
+    assert!(fine.0 > coarse.0, "sizes {} and {}", fine.0, coarse.0);
+    assert!(fine.1 > coarse.1, "IoU {} and {}", fine.1, coarse.1);
 }

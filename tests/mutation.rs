@@ -163,13 +163,7 @@ fn run_case(
     if !morph_too {
         return Ok("read");
     }
-    let opts = MorphOptions {
-        charset: Charset::parse("chars:永国，A").unwrap(),
-        family_name: None,
-        jobs: None,
-        progress: false,
-        strict: false,
-    };
+    let opts = MorphOptions::new(Charset::parse("chars:永国，A").unwrap());
     match morph_fonts(&font, good, &[0.5], &opts) {
         Err(e) => {
             let msg = e.to_string();
