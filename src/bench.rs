@@ -390,8 +390,14 @@ pub fn morph(
             hanzi.len()
         );
     }
+    let folding: String = r
+        .per_glyph
+        .iter()
+        .filter(|g| g.fold_over)
+        .map(|g| g.ch)
+        .collect();
     out += &format!(
-        "fold-overs (a triangle inverted at t = 0.1 … 0.9): {} glyphs ({:.2} %)\n",
+        "fold-overs (a triangle inverted at t = 0.1 … 0.9): {} glyphs ({:.2} %): {folding}\n",
         r.fold_overs,
         100.0 * r.fold_overs as f64 / r.glyphs.max(1) as f64
     );

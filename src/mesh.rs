@@ -11,7 +11,9 @@
 //! source polygon or of the target polygon when it is valid in the other, else ear clipping
 //! that only cuts ears convex and empty in both. A connection triangle that is invalid is left
 //! out (the strokes stay joined by the others). What was found and mended is counted in
-//! [`MeshReport`].
+//! [`MeshReport`]. For a stroke that folds over between the ends, the morph also tries
+//! [`fattest_triangulation`] (the triangulation whose thinnest triangle is fattest in every
+//! shape), through [`compatible_triangulations`].
 
 use crate::geometry::{signed_area, Polygon};
 use crate::template::Template;
@@ -223,10 +225,11 @@ pub fn compatible_triangulation(a: &[Point], b: &[Point]) -> Option<Vec<[u32; 3]
     compatible(a, b).ok()
 }
 
-/// Every triangulation of the polygon pair `a`, `b` that [`compatible_triangulation`] would
-/// consider and that is valid in both (each polygon's own constrained Delaunay triangulation,
-/// then ear clipping in both at once), without repeats: the choices a glyph has when the one
-/// in use folds over between the ends.
+/// Every triangulation of the polygon pair `a`, `b` valid in both, without repeats: the
+/// choices a glyph has when the one in use folds over between the ends. First the one whose
+/// thinnest triangle is fattest in both shapes ([`fattest_triangulation`]), then the ones
+/// [`compatible_triangulation`] would consider (each polygon's own constrained Delaunay
+/// triangulation, then ear clipping in both at once).
 pub fn compatible_triangulations(a: &[Point], b: &[Point]) -> Vec<Vec<[u32; 3]>> {
     let n = a.len();
     if n < 3 || b.len() != n {
@@ -240,12 +243,131 @@ pub fn compatible_triangulations(a: &[Point], b: &[Point]) -> Vec<Vec<[u32; 3]>>
     let own = [a, b]
         .into_iter()
         .filter_map(|p| triangulate_polygon(p).ok());
-    for tris in own.chain(ear_clip_both(a, b, sa < 0.0)) {
+    // Fattest in both ends, and in both ends and their average: a triangle that is thin or
+    // inverted halfway is the one an interpolation flips.
+    let mid: Vec<Point> = a.iter().zip(b).map(|(p, q)| p.midpoint(*q)).collect();
+    let fattest = [
+        fattest_triangulation(&[a, b], sa < 0.0),
+        fattest_triangulation(&[a, b, &mid], sa < 0.0),
+    ];
+    for tris in fattest
+        .into_iter()
+        .flatten()
+        .chain(own)
+        .chain(ear_clip_both(a, b, sa < 0.0))
+    {
         if tris.iter().all(|t| valid_in(a, b, t)) && !out.contains(&tris) {
             out.push(tris);
         }
     }
     out
+}
+
+/// Shape quality of triangle `t` in `p`: twice its signed area over its longest edge squared
+/// (√3/2 for an equilateral triangle, 0 for a flat one, negative if inverted).
+fn fatness(p: &[Point], t: [usize; 3]) -> f64 {
+    let (a, b, c) = (p[t[0]], p[t[1]], p[t[2]]);
+    let longest = (b - a).hypot2().max((c - b).hypot2()).max((a - c).hypot2());
+    if longest <= 0.0 {
+        return 0.0;
+    }
+    (b - a).cross(c - a) / longest
+}
+
+/// Whether the chord from vertex `i` to vertex `j` of the simple polygon `p` runs inside it:
+/// it meets no edge other than at its own ends, and its midpoint is inside.
+fn chord_inside(p: &[Point], i: usize, j: usize) -> bool {
+    let n = p.len();
+    let (a, b) = (p[i], p[j]);
+    for e in 0..n {
+        let f = (e + 1) % n;
+        if e == i || e == j || f == i || f == j {
+            continue;
+        }
+        if crate::template_build::segments_cross(a, b, p[e], p[f]) {
+            return false;
+        }
+    }
+    crate::triangulate::winding(&[p], a.midpoint(b)) != 0
+}
+
+/// The triangulation of corresponding polygons `shapes` (same vertex count, no new points)
+/// whose thinnest triangle, measured in whichever shape it is thinnest, is as fat as it can be
+/// (ties: the largest sum of fatness), using only chords inside every polygon; `None` when no
+/// triangulation is valid in all. `reversed` for clockwise polygons (the triangles returned are
+/// counter-clockwise either way, as [`valid_in`] wants them).
+///
+/// Dynamic programming over the polygon's chords, O(n³) — used only for rings that fold over.
+/// A triangle that is a sliver in either shape (three nearly collinear points along a straight
+/// stroke side) has an ill-determined rotation in the as-rigid-as-possible fit and flips at
+/// the slightest disagreement of its neighbours; the template's own triangulation, made for the
+/// Kaiti shape, often has such triangles once the stroke's sides are straight.
+pub fn fattest_triangulation(shapes: &[&[Point]], reversed: bool) -> Option<Vec<[u32; 3]>> {
+    let n = shapes.first()?.len();
+    if n < 3 || shapes.iter().any(|p| p.len() != n) || n > 400 {
+        return None;
+    }
+    let id = |k: usize| if reversed { n - 1 - k } else { k };
+    let ps: Vec<Vec<Point>> = shapes
+        .iter()
+        .map(|p| (0..n).map(|k| p[id(k)]).collect())
+        .collect();
+    // Chords usable in every shape (boundary edges always are).
+    let mut ok = vec![false; n * n];
+    for i in 0..n {
+        for j in i + 1..n {
+            ok[i * n + j] =
+                j == i + 1 || (i == 0 && j == n - 1) || ps.iter().all(|p| chord_inside(p, i, j));
+        }
+    }
+    // best[i][j]: (thinnest, sum) over the sub-polygon i..=j; choice[i][j]: its apex.
+    let mut best = vec![(f64::NEG_INFINITY, 0.0); n * n];
+    let mut choice = vec![usize::MAX; n * n];
+    for i in 0..n - 1 {
+        best[i * n + i + 1] = (f64::INFINITY, 0.0);
+    }
+    for len in 2..n {
+        for i in 0..n - len {
+            let j = i + len;
+            if !ok[i * n + j] {
+                continue;
+            }
+            for k in i + 1..j {
+                let (l, r) = (best[i * n + k], best[k * n + j]);
+                if l.0 == f64::NEG_INFINITY || r.0 == f64::NEG_INFINITY {
+                    continue;
+                }
+                let q = ps
+                    .iter()
+                    .map(|p| fatness(p, [i, k, j]))
+                    .fold(f64::INFINITY, f64::min);
+                if q <= 0.0 {
+                    continue;
+                }
+                let cand = (q.min(l.0).min(r.0), q + l.1 + r.1);
+                let cur = best[i * n + j];
+                if cand.0 > cur.0 || (cand.0 == cur.0 && cand.1 > cur.1) {
+                    best[i * n + j] = cand;
+                    choice[i * n + j] = k;
+                }
+            }
+        }
+    }
+    if choice[n - 1] == usize::MAX {
+        return None;
+    }
+    let mut tris = Vec::with_capacity(n - 2);
+    let mut stack = vec![(0, n - 1)];
+    while let Some((i, j)) = stack.pop() {
+        if j <= i + 1 {
+            continue;
+        }
+        let k = choice[i * n + j];
+        tris.push([id(i), id(k), id(j)].map(|v| v as u32));
+        stack.push((i, k));
+        stack.push((k, j));
+    }
+    Some(tris)
 }
 
 /// [`compatible_triangulation`], or on failure the polygons' own triangulations that were
@@ -355,6 +477,49 @@ mod tests {
         }
         let mirror: Vec<Point> = a.iter().map(|p| Point::new(-p.x, p.y)).collect();
         assert!(compatible_triangulations(&a, &mirror).is_empty());
+    }
+
+    /// A bar whose sides carry several vertices, bent in one shape and straight in the other:
+    /// the fattest triangulation has no triangle of three vertices of one side (a sliver in the
+    /// straight shape) and is valid in both.
+    #[test]
+    fn the_fattest_triangulation_avoids_slivers_in_both_shapes() {
+        let side = |y: f64, bend: f64| -> Vec<(f64, f64)> {
+            (0..=8)
+                .map(|k| {
+                    let x = k as f64 * 25.0;
+                    (x, y + bend * (x / 200.0 * std::f64::consts::PI).sin())
+                })
+                .collect()
+        };
+        let ring = |bend: f64| {
+            let mut v = side(0.0, bend);
+            v.extend(side(30.0, bend).into_iter().rev());
+            pts(&v)
+        };
+        let (bent, straight) = (ring(40.0), ring(0.3));
+        let tris = fattest_triangulation(&[&bent, &straight], false).expect("a triangulation");
+        assert_eq!(tris.len(), bent.len() - 2);
+        assert!(all_valid(&bent, &straight, &tris));
+        let thinnest = |tris: &[[u32; 3]], p: &[Point]| {
+            tris.iter()
+                .map(|t| fatness(p, t.map(|v| v as usize)))
+                .fold(f64::INFINITY, f64::min)
+        };
+        for p in [&bent, &straight] {
+            assert!(thinnest(&tris, p) > 0.05, "{}", thinnest(&tris, p));
+        }
+        // A fan from one corner has slivers along the far side.
+        let fan: Vec<[u32; 3]> = (1..bent.len() as u32 - 1).map(|k| [0, k, k + 1]).collect();
+        assert!(thinnest(&fan, &straight) < 0.01);
+        // Clockwise numbering gives the same triangles, counter-clockwise.
+        let (rb, rs): (Vec<Point>, Vec<Point>) = (
+            bent.iter().rev().copied().collect(),
+            straight.iter().rev().copied().collect(),
+        );
+        let rev = fattest_triangulation(&[&rb, &rs], true).unwrap();
+        assert!(all_valid(&rb, &rs, &rev));
+        assert!((thinnest(&rev, &rs) - thinnest(&tris, &straight)).abs() < 1e-12);
     }
 
     fn all_valid(a: &[Point], b: &[Point], tris: &[[u32; 3]]) -> bool {

@@ -599,6 +599,16 @@ impl<'a> Morph<'a> {
                         (mesh, arap, check) = (m, a, c);
                     }
                 }
+                if check.folds_at.is_some() && check.detour <= MAX_DETOUR {
+                    if let Some((m, a, c)) = unfold(&mesh, &check) {
+                        report.warnings.push(if c.folds_at.is_some() {
+                            "contours retriangulated to fold over less".into()
+                        } else {
+                            "contours retriangulated to avoid a fold-over".into()
+                        });
+                        (mesh, arap, check) = (m, a, c);
+                    }
+                }
                 seconds[3] += clock.elapsed().as_secs_f64();
                 if check.detour > MAX_DETOUR {
                     report.straight = 0;

@@ -592,7 +592,7 @@ fn refine_keys(dense: &[Point], s: &[f64], keys: &[usize], max_edge: f64) -> Vec
     keys
 }
 
-fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
+pub(crate) fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
     let o = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
     let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
     if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))

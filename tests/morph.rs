@@ -128,6 +128,16 @@ fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
             }
             assert!(g["points"].as_u64().unwrap() > 0 || ch == '\u{3000}', "{g}");
         }
+        // The fold-over figure: at most 1 % of the glyphs invert a triangle anywhere
+        // between the ends.
+        let folds = glyphs.iter().filter(|g| g["fold_over"] == true).count();
+        eprintln!("{a} -> {b}: {folds} fold-overs in {} glyphs", glyphs.len());
+        assert_eq!(folds as u64, r["fold_overs"].as_u64().unwrap());
+        assert!(
+            folds as f64 <= 0.01 * glyphs.len() as f64,
+            "{a} -> {b}: {folds} of {} glyphs fold over",
+            glyphs.len()
+        );
         // Measured on these subsets: 97 % (Kaiti → Hei) and 90 % (Song → Fandol) of the hanzi.
         assert!(
             by_strokes as f64 >= 0.85 * hanzi as f64,
