@@ -434,6 +434,9 @@ fn push_out(
 
 /// Convex corners of the outline sharper than this (turn, degrees) must belong to a stroke.
 const CORNER_TURN: f64 = 35.0;
+/// The turn at an outline vertex is measured over this length of contour on either side
+/// (template units), so that a slightly rounded corner still counts.
+const CORNER_SPAN: f64 = 6.0;
 /// How far a stroke vertex may move to take an uncovered corner (template units).
 const CORNER_REACH: f64 = 60.0;
 
@@ -450,20 +453,58 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     let cos = CORNER_TURN.to_radians().cos();
     for c in &outline.contours {
         let n = c.len();
+        if n < 3 {
+            continue;
+        }
+        // The turn at each vertex, measured between the points CORNER_SPAN before and after it
+        // along the contour: a corner the font rounds slightly is flattened into several small
+        // turns, none sharp on its own.
+        let along = |i: usize, forward: bool| -> Point {
+            let mut len = 0.0;
+            let mut k = i;
+            for _ in 0..n - 1 {
+                let next = if forward {
+                    (k + 1) % n
+                } else {
+                    (k + n - 1) % n
+                };
+                len += (c[next] - c[k]).hypot();
+                k = next;
+                if len >= CORNER_SPAN {
+                    break;
+                }
+            }
+            c[k]
+        };
+        let turn: Vec<(f64, Vec2, Vec2)> = (0..n)
+            .map(|i| {
+                let (a, q, b) = (along(i, false), c[i], along(i, true));
+                let (d0, d1) = ((q - a).normalize(), (b - q).normalize());
+                let cross = d0.cross(d1);
+                // Sharpness: 1 − cos(turn) for a convex turn, 0 for a concave one.
+                let sharp = if cross > 0.0 { 1.0 - d0.dot(d1) } else { 0.0 };
+                (sharp, d0, d1)
+            })
+            .collect();
         for i in 0..n {
-            let (a, q, b) = (c[(i + n - 1) % n], c[i], c[(i + 1) % n]);
-            let (d0, d1) = ((q - a).normalize(), (b - q).normalize());
-            if d0.cross(d1) <= 0.0 || d0.dot(d1) >= cos {
-                continue; // concave, or not sharp
+            let (sharp, d0, d1) = turn[i];
+            // A neighbour within the span belongs to the same corner: only the sharpest of
+            // them counts.
+            let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
+            let near = |k: usize| (c[k] - c[i]).hypot() < CORNER_SPAN;
+            let before = if near(prev) { turn[prev].0 } else { 0.0 };
+            let after = if near(next) { turn[next].0 } else { 0.0 };
+            if sharp <= 1.0 - cos || sharp <= before || sharp < after {
+                continue; // not sharp, or not the sharpest point of its corner
             }
             // A point just inside the corner, on its bisector.
             let inward = Vec2::new(-d0.y - d1.y, d0.x + d1.x).normalize();
-            let probe = q + inward * 2.0;
+            let probe = c[i] + inward * 2.0;
             if rings
                 .iter()
                 .all(|r| crate::triangulate::winding(&[r], probe) == 0)
             {
-                wanted.push(q);
+                wanted.push(c[i]);
             }
         }
     }
