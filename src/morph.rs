@@ -40,9 +40,10 @@ use std::time::Instant;
 /// writer's quadratic conversion and grid rounding add at most about half a unit more).
 ///
 /// The morphed boundary is a polygon; the fit trades closeness against points. Measured on
-/// AR PL KaitiM GB → WenQuanYi Micro Hei (all hanzi): accuracy 1.0 gives t = 0 IoU 0.968 and a
-/// t = 0.5 font 1.38 × the inputs' mean size; 0.8 gives 0.971 and 1.48 ×. `--accuracy` sets it.
-pub const FIT_ACCURACY: f64 = 0.8;
+/// AR PL KaitiM GB → WenQuanYi Micro Hei (all hanzi): accuracy 1.0 gives t = 0 IoU 0.9745 and
+/// a t = 0.5 font 1.39 × the inputs' mean size; 0.8 gives 0.9773 and 1.49 ×. `--accuracy`
+/// sets it.
+pub const FIT_ACCURACY: f64 = 1.0;
 
 /// A stroke morph is used only where the strokes reconstruct both glyphs at least this well
 /// (IoU of their union against the glyph): below it the strokes were not found, and morphing

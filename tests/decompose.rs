@@ -102,12 +102,14 @@ fn the_template_font_is_cut_into_the_template_strokes() {
 
 /// Fonts unlike the templates' Kaiti: the 0.97 / 0.90 is not reached by all of them yet,
 /// so these are regression floors just under the figures measured on these subsets
-/// (WenQuanYi 0.972 / 0.894, FandolHei 0.969 / 0.896, SungtiL 0.946 / 0.852).
+/// (WenQuanYi 0.970 / 0.888, FandolHei 0.968 / 0.893, SungtiL 0.950 / 0.864).
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
-    for (name, mean_floor, p5_floor) in
-        [(HEI, 0.965, 0.88), (FANDOL, 0.96, 0.88), (SONG, 0.94, 0.84)]
-    {
+    for (name, mean_floor, p5_floor) in [
+        (HEI, 0.965, 0.88),
+        (FANDOL, 0.96, 0.88),
+        (SONG, 0.945, 0.85),
+    ] {
         let (results, _) = run(name);
         let ious: Vec<f64> = results
             .iter()
