@@ -544,17 +544,13 @@ impl<'a> Morph<'a> {
                                     (mesh, arap, check) = (m, a, c);
                                 }
                             }
-                            // Strokes that fold over get another triangulation if one helps.
-                            if check.folds_at.is_some() && check.detour <= MAX_DETOUR {
-                                if let Some((m, a, c)) = unfold(&mesh, &check) {
-                                    report.warnings.push(if c.folds_at.is_some() {
-                                        "strokes retriangulated to fold over less".into()
-                                    } else {
-                                        "strokes retriangulated to avoid a fold-over".into()
-                                    });
-                                    (mesh, arap, check) = (m, a, c);
-                                }
-                            }
+                            mend_folds(
+                                &mut mesh,
+                                &mut arap,
+                                &mut check,
+                                "strokes",
+                                &mut report.warnings,
+                            );
                             seconds[3] += clock.elapsed().as_secs_f64();
                             report.folds_at = check.folds_at;
                             report.detour = check.detour;
@@ -600,16 +596,13 @@ impl<'a> Morph<'a> {
                         (mesh, arap, check) = (m, a, c);
                     }
                 }
-                if check.folds_at.is_some() && check.detour <= MAX_DETOUR {
-                    if let Some((m, a, c)) = unfold(&mesh, &check) {
-                        report.warnings.push(if c.folds_at.is_some() {
-                            "contours retriangulated to fold over less".into()
-                        } else {
-                            "contours retriangulated to avoid a fold-over".into()
-                        });
-                        (mesh, arap, check) = (m, a, c);
-                    }
-                }
+                mend_folds(
+                    &mut mesh,
+                    &mut arap,
+                    &mut check,
+                    "contours",
+                    &mut report.warnings,
+                );
                 seconds[3] += clock.elapsed().as_secs_f64();
                 if check.detour > MAX_DETOUR {
                     report.straight = 0;
@@ -804,6 +797,28 @@ fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
     check.folded.dedup();
     check.detour = check.detours.iter().copied().fold(0.0, f64::max);
     check
+}
+
+/// Rings (`what`: strokes or contours) that fold over get another triangulation where one
+/// helps ([`unfold`]); the glyph's warnings say so. A mesh that swings is left to the caller.
+fn mend_folds(
+    mesh: &mut Mesh,
+    arap: &mut Interpolator,
+    check: &mut PathCheck,
+    what: &str,
+    warnings: &mut Vec<String>,
+) {
+    if check.folds_at.is_none() || check.detour > MAX_DETOUR {
+        return;
+    }
+    if let Some((m, a, c)) = unfold(mesh, check) {
+        warnings.push(if c.folds_at.is_some() {
+            format!("{what} retriangulated to fold over less")
+        } else {
+            format!("{what} retriangulated to avoid a fold-over")
+        });
+        (*mesh, *arap, *check) = (m, a, c);
+    }
 }
 
 /// Gives the rings (strokes or contours) that fold over between the ends another triangulation

@@ -60,14 +60,19 @@ fn every_font_decomposes_into_compatible_strokes() {
     }
 }
 
-#[test]
-fn the_template_font_is_cut_into_the_template_strokes() {
-    let (results, placement) = run(KAI);
-    let ious: Vec<f64> = results
+/// Each decomposed glyph's reconstruction IoU.
+fn reconstruction_ious(results: &[zimorph::decompose::GlyphResult]) -> Vec<f64> {
+    results
         .iter()
         .filter_map(|r| r.result.as_ref().ok())
         .map(|d| d.iou)
-        .collect();
+        .collect()
+}
+
+#[test]
+fn the_template_font_is_cut_into_the_template_strokes() {
+    let (results, placement) = run(KAI);
+    let ious = reconstruction_ious(&results);
     let mean = ious.iter().sum::<f64>() / ious.len() as f64;
     assert!(mean >= 0.97, "reconstruction IoU mean {mean:.4}");
     assert!(
@@ -89,7 +94,7 @@ fn the_template_font_is_cut_into_the_template_strokes() {
                 .iter()
                 .map(|p| placement.to_box * *p)
                 .collect();
-            stroke_ious.push(zimorph::geometry::iou(&[poly.clone()], &[truth]));
+            stroke_ious.push(zimorph::geometry::iou(std::slice::from_ref(poly), &[truth]));
         }
     }
     let share = stroke_ious.iter().filter(|&&v| v >= 0.8).count() as f64 / stroke_ious.len() as f64;
@@ -110,12 +115,7 @@ fn other_styles_are_reconstructed_by_their_strokes() {
         (FANDOL, 0.96, 0.88),
         (SONG, 0.945, 0.85),
     ] {
-        let (results, _) = run(name);
-        let ious: Vec<f64> = results
-            .iter()
-            .filter_map(|r| r.result.as_ref().ok())
-            .map(|d| d.iou)
-            .collect();
+        let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let p5 = percentile(&ious, 5.0);
         assert!(
