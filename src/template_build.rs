@@ -592,7 +592,17 @@ fn refine_keys(dense: &[Point], s: &[f64], keys: &[usize], max_edge: f64) -> Vec
     keys
 }
 
-pub(crate) fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
+/// Whether segments ab and cd touch or cross: [`segments_cross`] behind a bounding-box test
+/// that rejects most pairs of a polygon's edges at once.
+pub(crate) fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
+    !(a.x.max(b.x) < c.x.min(d.x)
+        || c.x.max(d.x) < a.x.min(b.x)
+        || a.y.max(b.y) < c.y.min(d.y)
+        || c.y.max(d.y) < a.y.min(b.y))
+        && segments_cross(a, b, c, d)
+}
+
+fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
     let o = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
     let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
     if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
@@ -626,15 +636,7 @@ pub fn is_simple(poly: &[Point]) -> bool {
             if j == i + 1 || (i == 0 && j == n - 1) {
                 continue;
             }
-            let (c, d) = (poly[j], poly[(j + 1) % n]);
-            if a.x.max(b.x) < c.x.min(d.x)
-                || c.x.max(d.x) < a.x.min(b.x)
-                || a.y.max(b.y) < c.y.min(d.y)
-                || c.y.max(d.y) < a.y.min(b.y)
-            {
-                continue;
-            }
-            if segments_cross(a, b, c, d) {
+            if segments_meet(a, b, poly[j], poly[(j + 1) % n]) {
                 return false;
             }
         }
@@ -652,14 +654,9 @@ pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
         return false;
     }
     let crosses = |a: Point, b: Point, skip: [usize; 3]| {
-        (0..n).filter(|j| !skip.contains(j)).any(|j| {
-            let (c, d) = (poly[j], poly[(j + 1) % n]);
-            !(a.x.max(b.x) < c.x.min(d.x)
-                || c.x.max(d.x) < a.x.min(b.x)
-                || a.y.max(b.y) < c.y.min(d.y)
-                || c.y.max(d.y) < a.y.min(b.y))
-                && segments_cross(a, b, c, d)
-        })
+        (0..n)
+            .filter(|j| !skip.contains(j))
+            .any(|j| segments_meet(a, b, poly[j], poly[(j + 1) % n]))
     };
     // Edge j runs from vertex j to j + 1; the new edges are v − 1 → v and v → v + 1.
     let (e1, e2) = ((v + n - 1) % n, v);
