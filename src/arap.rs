@@ -40,6 +40,8 @@ pub struct Interpolator {
     source: Vec<Point>,
     target: Vec<Point>,
     tris: Vec<[u32; 3]>,
+    /// Per triangle, its weight in eq. 5 (1 unless [`Interpolator::weighted`] says otherwise).
+    weights: Vec<f64>,
     /// Per triangle, the gradients g₀, g₁, g₂ of its barycentric basis: B(V) = Σₖ vₖ gₖᵀ.
     grads: Vec<[Vec2; 3]>,
     /// Per triangle, the rotation angle γ (made consistent) and the stretch S.
@@ -86,6 +88,20 @@ impl Interpolator {
         target: &[Point],
         tris: &[[u32; 3]],
     ) -> Result<Interpolator, ArapError> {
+        Interpolator::weighted(source, target, tris, &vec![1.0; tris.len()])
+    }
+
+    /// As [`Interpolator::new`], with each triangle's term of eq. 5 weighted: Σᵢ wᵢ‖Aᵢ(t) −
+    /// Bᵢ(V)‖²_F. A heavier triangle keeps closer to its own ideal path Aᵢ(t), whose
+    /// determinant is positive at every t, so weighting a triangle that inverts mid-way makes
+    /// its neighbours give way instead.
+    pub fn weighted(
+        source: &[Point],
+        target: &[Point],
+        tris: &[[u32; 3]],
+        weights: &[f64],
+    ) -> Result<Interpolator, ArapError> {
+        debug_assert_eq!(weights.len(), tris.len());
         let n = source.len();
         if target.len() != n {
             return Err(ArapError::Mismatch(n, target.len()));
@@ -228,13 +244,13 @@ impl Interpolator {
         // L = Σᵢ Σₖₗ (gₖ·gₗ) eₖeₗᵀ (eq. 6), split into free×free and free×pinned parts.
         let mut coo = CooMatrix::new(free, free);
         let mut coupling = Vec::new();
-        for (t, g) in tris.iter().zip(&grads) {
+        for ((t, g), &wt) in tris.iter().zip(&grads).zip(weights) {
             for k in 0..3 {
                 let Some(r) = column[t[k] as usize] else {
                     continue;
                 };
                 for l in 0..3 {
-                    let w = g[k].dot(g[l]);
+                    let w = wt * g[k].dot(g[l]);
                     match column[t[l] as usize] {
                         Some(c) => coo.push(r, c, w),
                         None => coupling.push((r, t[l] as usize, w)),
@@ -251,6 +267,7 @@ impl Interpolator {
             source: source.to_vec(),
             target: target.to_vec(),
             tris: tris.to_vec(),
+            weights: weights.to_vec(),
             grads,
             angle,
             stretch,
@@ -267,13 +284,14 @@ impl Interpolator {
         let free = self.chol.as_ref().map_or(0, |c| c.l().nrows());
         let mut b = DMatrix::<f64>::zeros(free, 2);
         let ident = Matrix2::identity();
-        for ((tri, g), (gamma, s)) in self
+        for (((tri, g), (gamma, s)), &w) in self
             .tris
             .iter()
             .zip(&self.grads)
             .zip(self.angle.iter().zip(&self.stretch))
+            .zip(&self.weights)
         {
-            let a = rotation(t * gamma) * (ident * (1.0 - t) + s * t); // eq. 3
+            let a = rotation(t * gamma) * (ident * (1.0 - t) + s * t) * w; // eq. 3
             for k in 0..3 {
                 if let Some(r) = self.column[tri[k] as usize] {
                     // Row c of A(t) dotted with gₖ.
@@ -379,6 +397,44 @@ mod tests {
                 .fold(0.0, f64::max);
             assert!(err < 1e-9, "t={t}: max error {err}");
         }
+    }
+
+    /// Weights scale each triangle's term of eq. 5: equal weights change nothing, the ends are
+    /// still reproduced, and a heavy triangle keeps closer to its own ideal path A(t) (eq. 3).
+    #[test]
+    fn a_heavier_triangle_keeps_closer_to_its_own_path() {
+        let (src, tris) = grid(6, 4);
+        let mut dst: Vec<Point> = src.iter().map(|p| warp(*p)).collect();
+        let heavy = 17;
+        // One corner of the heavy triangle pulled aside, so that its ideal path and its
+        // neighbours' disagree.
+        dst[tris[heavy][1] as usize] += Vec2::new(14.0, -9.0);
+        let plain = Interpolator::new(&src, &dst, &tris).unwrap();
+        let even = Interpolator::weighted(&src, &dst, &tris, &vec![5.0; tris.len()]).unwrap();
+        let gap = |a: &[Point], b: &[Point]| {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| (*p - *q).hypot())
+                .fold(0.0, f64::max)
+        };
+        assert!(gap(&plain.at(0.4), &even.at(0.4)) < 1e-9);
+
+        let mut weights = vec![1.0; tris.len()];
+        weights[heavy] = 1000.0;
+        let weighted = Interpolator::weighted(&src, &dst, &tris, &weights).unwrap();
+        assert!(gap(&weighted.at(0.0), &src) < 1e-9);
+        assert!(gap(&weighted.at(1.0), &dst) < 1e-9);
+        // How far the triangle's linear part at t = 0.5 is from its ideal one (Frobenius).
+        let t = &tris[heavy];
+        let ideal =
+            rotation(0.5 * plain.angle[heavy]) * (Matrix2::identity() * 0.5 + plain.stretch[heavy] * 0.5);
+        let off = |pts: &[Point]| {
+            let b = edges(pts, t) * edges(&src, t).try_inverse().unwrap();
+            (b - ideal).norm()
+        };
+        let (before, after) = (off(&plain.at(0.5)), off(&weighted.at(0.5)));
+        assert!(before > 1e-3, "the plain solution is not already ideal there: {before}");
+        assert!(after < 0.1 * before, "{after} against {before}");
     }
 
     #[test]

@@ -178,6 +178,29 @@ pub fn union(polys: &[Polygon]) -> Vec<Polygon> {
     from_shapes(to_rings(polys).simplify_shape(FillRule::NonZero))
 }
 
+/// The region covered by `a` and not by `b` (each filled with the non-zero rule), as shapes:
+/// each an outer contour (counter-clockwise) and its holes (clockwise).
+pub fn difference(a: &[Polygon], b: &[Polygon]) -> Vec<Vec<Polygon>> {
+    if a.is_empty() {
+        return Vec::new();
+    }
+    let sa = to_rings(&union(a));
+    let shapes = if b.is_empty() {
+        sa.simplify_shape(FillRule::NonZero)
+    } else {
+        sa.overlay(&to_rings(&union(b)), OverlayRule::Difference, FillRule::NonZero)
+    };
+    shapes
+        .into_iter()
+        .map(|shape| {
+            shape
+                .into_iter()
+                .map(|ring| ring.into_iter().map(|[x, y]| Point::new(x, y)).collect())
+                .collect()
+        })
+        .collect()
+}
+
 /// Area covered by the polygons under the non-zero rule (overlaps counted once).
 pub fn filled_area(polys: &[Polygon]) -> f64 {
     if polys.is_empty() {

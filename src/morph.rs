@@ -819,6 +819,58 @@ fn mend_folds(
         });
         (*mesh, *arap, *check) = (m, a, c);
     }
+    if check.folds_at.is_some() {
+        if let Some((a, c)) = stiffen(mesh, check) {
+            warnings.push(if c.folds_at.is_some() {
+                format!("{what}: folding triangles weighted to fold over less")
+            } else {
+                format!("{what}: folding triangles weighted to avoid a fold-over")
+            });
+            (*arap, *check) = (a, c);
+        }
+    }
+}
+
+/// How much heavier a triangle that inverts mid-way is made in each round of [`stiffen`], and
+/// how many rounds are tried. Measured on the 89 glyphs of SungtiL → FandolHei that fold
+/// without it: ×10 in 4 rounds leaves 61 folding, ×3 in 6 rounds 55, ×2 in 12 rounds 54,
+/// ×1.5 in 20 rounds 52. A gentle rise is better: two neighbours made rigid at once fight over
+/// their shared edge, and one of them gives way by inverting.
+const STIFFEN_FACTOR: f64 = 2.0;
+const STIFFEN_ROUNDS: usize = 12;
+
+/// The interpolation solved again with the triangles that invert weighted more heavily
+/// ([`Interpolator::weighted`]), round after round, each round weighting those that still
+/// invert; the round with the fewest inversions over [`FOLD_CHECK`] is kept if it has fewer
+/// than `check` and no path swings. A triangle's ideal path never inverts, so a heavy enough
+/// triangle stays upright, and the distortion goes to its neighbours, which are larger.
+fn stiffen(mesh: &Mesh, check: &PathCheck) -> Option<(Interpolator, PathCheck)> {
+    let mut weights = vec![1.0; mesh.tris.len()];
+    let mut folded = check.folded.clone();
+    let mut fewest = check.inversions;
+    let mut best = None;
+    for _ in 0..STIFFEN_ROUNDS {
+        for &i in &folded {
+            weights[i] *= STIFFEN_FACTOR;
+        }
+        let Ok(a) = Interpolator::weighted(&mesh.source, &mesh.target, &mesh.tris, &weights) else {
+            break;
+        };
+        let c = check_path(mesh, &a);
+        if c.detour > MAX_DETOUR {
+            break;
+        }
+        let done = c.folds_at.is_none();
+        folded.clone_from(&c.folded);
+        if c.inversions < fewest {
+            fewest = c.inversions;
+            best = Some((a, c));
+        }
+        if done {
+            break;
+        }
+    }
+    best
 }
 
 /// Gives the rings (strokes or contours) that fold over between the ends another triangulation

@@ -544,6 +544,108 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     }
 }
 
+/// The farthest a stroke vertex moves to fill a gap (template units): a gap wider than this is
+/// not a stroke's missing margin but a stroke of its own (or a part no stroke was found for).
+/// On the first 1500 hanzi of WenQuanYi Micro Hei, 30 units raise the IoU mean from 0.970 to
+/// 0.974, 60 to 0.976, 90 to 0.977; SungtiL gains 0.003 at each.
+const FILL_REACH: f64 = 60.0;
+/// The least fatness (2·area / longest edge²) a template triangle at a moved vertex keeps.
+const FILL_MIN_FATNESS: f64 = 0.02;
+/// Gaps with less area than this are left (square template units).
+const FILL_MIN_AREA: f64 = 4.0;
+
+/// Parts of the glyph that no stroke covers are filled by the strokes that border them: each
+/// stroke vertex whose outward normal enters such a gap moves along it across the gap (to the
+/// outline, or to the stroke beyond), if the gap's far side is within [`FILL_REACH`], the
+/// stroke stays simple and its template triangles at the vertex stay upright; a stroke that
+/// would then lie too much outside the glyph is left as it was.
+///
+/// The gaps are where this font's strokes are wider, longer or differently joined than the
+/// template's: a stroke end hidden under a crossing stroke in the template stops short of it
+/// here, a square end or a corner beyond the reach of [`take_corners`], a margin along a
+/// side the fit left inside the outline.
+fn fill_gaps(strokes: &mut [Vec<Point>], template: &Template, outline: &Outline) {
+    let bbox = |rings: &[Polygon]| {
+        rings.iter().flatten().fold(
+            (
+                f64::INFINITY,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+            ),
+            |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
+        )
+    };
+    let gaps: Vec<(Vec<Polygon>, (f64, f64, f64, f64))> =
+        crate::geometry::difference(&outline.contours, strokes)
+            .into_iter()
+            .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
+            .map(|g| {
+                let b = bbox(&g);
+                (g, b)
+            })
+            .collect();
+    if gaps.is_empty() {
+        return;
+    }
+    for (poly, st) in strokes.iter_mut().zip(&template.strokes) {
+        if poly.len() < 3 || !is_simple(poly) {
+            continue;
+        }
+        let mut around: Vec<Vec<[u16; 3]>> = vec![Vec::new(); poly.len()];
+        for t in &st.triangles {
+            for &k in t {
+                if let Some(a) = around.get_mut(k as usize) {
+                    a.push(*t);
+                }
+            }
+        }
+        let normals = vertex_normals(poly);
+        let mut out = poly.clone();
+        let mut moved = false;
+        for (v, (&p, &nrm)) in poly.iter().zip(&normals).enumerate() {
+            let probe = p + nrm;
+            let Some((gap, _)) = gaps.iter().find(|(g, (x0, y0, x1, y1))| {
+                (*x0..=*x1).contains(&probe.x)
+                    && (*y0..=*y1).contains(&probe.y)
+                    && crate::triangulate::winding(
+                        &g.iter().map(|r| r.as_slice()).collect::<Vec<_>>(),
+                        probe,
+                    ) != 0
+            }) else {
+                continue;
+            };
+            let Some(t) = ray_to_boundary(gap, probe, nrm) else {
+                continue;
+            };
+            let q = probe + nrm * t;
+            // The template's triangles at the vertex must stay upright and not turn into
+            // slivers: the morph's mesh is built on them.
+            let upright = |t: &[u16; 3]| {
+                let at = |k: u16| if k as usize == v { q } else { out[k as usize] };
+                let tri = [at(t[0]), at(t[1]), at(t[2])];
+                let longest = (tri[1] - tri[0])
+                    .hypot2()
+                    .max((tri[2] - tri[1]).hypot2())
+                    .max((tri[0] - tri[2]).hypot2());
+                2.0 * signed_area(&tri) >= FILL_MIN_FATNESS * longest
+            };
+            if t + 1.0 > FILL_REACH || !around[v].iter().all(upright) || !stays_simple(&out, v, q)
+            {
+                continue;
+            }
+            out[v] = q;
+            moved = true;
+        }
+        if moved
+            && signed_area(&out) > 0.0
+            && outside_share(&out, &outline.contours) <= MAX_OUTSIDE
+        {
+            *poly = out;
+        }
+    }
+}
+
 /// The area of triangle `t` inside the glyph, signed by the triangle's orientation.
 fn signed_inside(t: &[Point; 3], contours: &[Polygon]) -> f64 {
     let a = signed_area(t);
@@ -1326,6 +1428,7 @@ fn register_and_fit(
         strokes.push(out);
     }
     take_corners(&mut strokes, outline);
+    fill_gaps(&mut strokes, template, outline);
     let fidelity = iou(&strokes, &outline.contours);
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
@@ -1345,11 +1448,65 @@ fn register_and_fit(
 mod tests {
     use super::*;
     use crate::geometry::iou;
+    use crate::template::StrokeTemplate;
 
     fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
         [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
             .map(|(x, y)| Point::new(x, y))
             .to_vec()
+    }
+
+    /// A template of one stroke per polygon, each triangulated, for the steps that read the
+    /// template's triangles.
+    fn template_of(strokes: &[Polygon]) -> Template {
+        Template {
+            ch: '丁',
+            strokes: strokes
+                .iter()
+                .map(|p| StrokeTemplate {
+                    outline: p.clone(),
+                    key_points: vec![0],
+                    visible: vec![true; p.len()],
+                    median: vec![p[0], p[p.len() / 2]],
+                    median_source: vec![p[0], p[p.len() / 2]],
+                    triangles: crate::triangulate::triangulate_rings(&[p.as_slice()])
+                        .unwrap()
+                        .into_iter()
+                        .map(|t| t.map(|v| v as u16))
+                        .collect(),
+                })
+                .collect(),
+            connections: Vec::new(),
+        }
+    }
+
+    /// A horizontal stroke that stops short of the vertical it joins grows across the gap, with
+    /// its vertex count kept; a gap wider than the reach is left alone.
+    #[test]
+    fn a_stroke_grows_across_a_gap_to_the_stroke_it_joins() {
+        let glyph = Outline {
+            contours: vec![square(100.0, 0.0, 140.0, 300.0), square(0.0, 130.0, 120.0, 170.0)],
+        };
+        let vertical = square(100.0, 0.0, 140.0, 300.0);
+        let short = crate::geometry::resample_closed(&square(0.0, 130.0, 80.0, 170.0), 10.0);
+        let template = template_of(&[vertical.clone(), short.clone()]);
+        let mut strokes = vec![vertical.clone(), short.clone()];
+        let before = iou(&strokes, &glyph.contours);
+        fill_gaps(&mut strokes, &template, &glyph);
+        let after = iou(&strokes, &glyph.contours);
+        assert_eq!(strokes[1].len(), short.len());
+        assert!(is_simple(&strokes[1]));
+        assert_eq!(strokes[0], vertical, "nothing borders the vertical's own gap");
+        assert!(before < 0.955 && after > 0.97, "IoU {before} -> {after}");
+
+        let far = crate::geometry::resample_closed(&square(0.0, 130.0, 30.0, 170.0), 10.0);
+        let template = template_of(&[vertical.clone(), far.clone()]);
+        let glyph = Outline {
+            contours: vec![vertical.clone(), square(0.0, 130.0, 120.0, 170.0)],
+        };
+        let mut strokes = vec![vertical.clone(), far.clone()];
+        fill_gaps(&mut strokes, &template, &glyph);
+        assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)
