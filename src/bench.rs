@@ -491,6 +491,28 @@ pub fn morph(
             crate::compare::percentile(&v, 5.0),
             v.len()
         );
+        // What the writing loses: the same glyphs' decomposition IoU (the stroke polygons
+        // against the flattened glyph) beside the written font's.
+        let pairs: Vec<(f64, f64)> = r
+            .per_glyph
+            .iter()
+            .filter(|g| g.method == Method::Stroke)
+            .filter_map(|g| {
+                let d = if label.starts_with("t=0") {
+                    g.source_iou
+                } else {
+                    g.target_iou
+                }?;
+                let w = c.glyphs.iter().find(|x| x.ch == g.ch)?.iou;
+                Some((d, w))
+            })
+            .collect();
+        let n = pairs.len().max(1) as f64;
+        out += &format!(
+            "  the same glyphs' decomposition IoU mean {:.4}, written {:.4} (the rest is lost to the outline fit and rounding)\n",
+            pairs.iter().map(|p| p.0).sum::<f64>() / n,
+            pairs.iter().map(|p| p.1).sum::<f64>() / n
+        );
         let worst: Vec<String> = c
             .worst(8)
             .iter()

@@ -105,11 +105,11 @@ fn the_variable_font_is_valid_and_its_axis_follows_the_morph() {
             "axis {axis} against morph -t {t}: IoU mean {mean:.4} p5 {p5:.4}"
         );
     }
-    // The ends against the input fonts, with the floors the static morph is held to.
+    // The ends against the input fonts: the source and target shapes (IoU mean ≥ 0.97).
     let (mean, _, _) = similarity(&a, &dir.join("MRPH-0.ttf"), &charset);
-    assert!(mean >= 0.955, "axis 0 against the source: {mean:.4}");
+    assert!(mean >= 0.97, "axis 0 against the source: {mean:.4}");
     let (mean, _, _) = similarity(&b, &dir.join("MRPH-100.ttf"), &charset);
-    assert!(mean >= 0.90, "axis 100 against the target: {mean:.4}");
+    assert!(mean >= 0.97, "axis 100 against the target: {mean:.4}");
 
     // The report: one deviation per axis value, the maximum among them, glyphs over the
     // limit counted, and every glyph accounted for.
