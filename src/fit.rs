@@ -7,6 +7,8 @@
 //! 3. Greedily from the start of the run, the longest span that one piece fits within the
 //!    accuracy is taken: a line if every sample is that near the chord, else the quadratic
 //!    through the span's ends whose control point fits the samples best (least squares).
+//! 4. The joins between pieces move off the samples to where their two pieces fit best
+//!    ([`relax`]), still within the accuracy.
 //!
 //! Why not kurbo's fitting: `fit_to_bezpath` returns cubics, and converting them to quadratics
 //! within a font unit took 2–4 quadratics per cubic (about three times the points of the
@@ -72,18 +74,35 @@ pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
 fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>> {
     let (p0, p2) = (s[i], s[j]);
     let a2 = accuracy * accuracy;
-    let chord = Line::new(p0, p2);
-    if s[i + 1..j]
-        .iter()
-        .all(|&p| chord.nearest(p, 1e-9).distance_sq <= a2)
-    {
+    if line_fits(&s[i..=j], p0, p2, a2) {
         return Some(None);
     }
-    // Control point: least squares over the samples, at their chord-length parameters,
-    // then once more at the parameters of their nearest points on the first fit. Unlike
-    // the meeting point of the end tangents it centres the error on the data instead of
-    // leaving the curve on one side (which would shrink or swell every stroke).
-    let span = &s[i..=j];
+    let (p1, u) = quad_through(&s[i..=j], p0, p2)?;
+    quad_fits(&s[i..=j], p0, p1, p2, &u, a2).then_some(Some(p1))
+}
+
+/// Whether every sample of `span` between its ends lies within √a2 of the segment p0–p2.
+fn line_fits(span: &[Point], p0: Point, p2: Point, a2: f64) -> bool {
+    let chord = Line::new(p0, p2);
+    span[1..span.len() - 1]
+        .iter()
+        .all(|&p| chord.nearest(p, 1e-9).distance_sq <= a2)
+}
+
+/// Whether every sample of `span` between its ends lies within √a2 of the quadratic
+/// (p0, p1, p2); `u` holds the samples' parameters to start the nearest-point search from.
+fn quad_fits(span: &[Point], p0: Point, p1: Point, p2: Point, u: &[f64], a2: f64) -> bool {
+    (1..span.len() - 1).all(|k| closest(p0, p1, p2, span[k], u[k]).1 <= a2)
+}
+
+/// The quadratic from p0 to p2 closest to the samples of `span`: its control point, and the
+/// samples' parameters on it.
+///
+/// Control point: least squares over the samples, at their chord-length parameters, then once
+/// more at the parameters of their nearest points on the first fit. Unlike the meeting point of
+/// the end tangents it centres the error on the data instead of leaving the curve on one side
+/// (which would shrink or swell every stroke).
+fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>)> {
     let mut u = vec![0.0; span.len()];
     for k in 1..span.len() {
         u[k] = u[k - 1] + (span[k] - span[k - 1]).hypot();
@@ -110,9 +129,7 @@ fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>
         u[k] = closest(p0, p1, p2, span[k], u[k]).0;
     }
     let p1 = solve(&u)?;
-    (1..last)
-        .all(|k| closest(p0, p1, p2, span[k], u[k]).1 <= a2)
-        .then_some(Some(p1))
+    Some((p1, u))
 }
 
 /// Parameter and squared distance of the point of quadratic (p0, p1, p2) nearest to `p`,
@@ -135,10 +152,29 @@ fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) 
     (t, (eval(t) - p.to_vec2()).hypot2())
 }
 
-/// Greedy fit of samples `s` (the path is already at `s[0]`).
+/// Fit of samples `s` (the path is already at `s[0]`): greedy, its joins then relaxed
+/// ([`relax`]).
 fn fit_samples(s: &[Point], accuracy: f64, out: &mut BezPath) {
+    let mut pieces = greedy(s, accuracy);
+    relax(s, &mut pieces, accuracy);
+    emit(&pieces, out);
+}
+
+fn emit(pieces: &[Piece], out: &mut BezPath) {
+    for p in pieces {
+        match p.control {
+            Some(c) => out.quad_to(c, p.at),
+            None => out.line_to(p.at),
+        }
+    }
+}
+
+/// From the first sample on, the longest span that one piece fits within the accuracy, again
+/// and again to the last sample.
+fn greedy(s: &[Point], accuracy: f64) -> Vec<Piece> {
     let last = s.len() - 1;
     let mut i = 0;
+    let mut pieces: Vec<Piece> = Vec::new();
     while i < last {
         // Exponential then binary search for the longest span that fits.
         let mut good = i + 1;
@@ -174,11 +210,109 @@ fn fit_samples(s: &[Point], accuracy: f64, out: &mut BezPath) {
         if good == i + 1 {
             good_piece = None; // two neighbouring samples: a line
         }
-        match good_piece {
-            Some(p1) => out.quad_to(p1, s[good]),
-            None => out.line_to(s[good]),
-        }
+        pieces.push(Piece {
+            end: good,
+            at: s[good],
+            control: good_piece,
+        });
         i = good;
+    }
+    pieces
+}
+
+/// One piece of a fitted run: it ends at sample `end`, placed at `at`; a quadratic with its
+/// control point, or a line.
+struct Piece {
+    end: usize,
+    at: Point,
+    control: Option<Point>,
+}
+
+/// Rounds of [`relax`]. On 752 hanzi of AR PL KaitiM GB written at t = 0, two rounds raise
+/// the IoU mean from 0.9751 to 0.9786 for the same size, four to 0.9789.
+const RELAX_ROUNDS: usize = 2;
+
+/// Moves each join between two pieces of a run off the sample it was cut at, along the normal
+/// of its neighbours' chord, to where the two pieces fit their samples best in the least-squares
+/// sense, keeping both within the accuracy (a quadratic's control point is solved again).
+///
+/// The greedy fit leaves every join on the data and spends the whole accuracy between joins:
+/// a line across a gentle curve lies all on one side of it, and the area between is lost from
+/// the glyph's IoU however unbiased the fit is overall. The run's own ends (corners) stay.
+fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
+    let a2 = accuracy * accuracy;
+    for _ in 0..RELAX_ROUNDS {
+        for j in 0..pieces.len().saturating_sub(1) {
+            let (b0, p0) = if j == 0 {
+                (0, s[0])
+            } else {
+                (pieces[j - 1].end, pieces[j - 1].at)
+            };
+            let (bj, pj) = (pieces[j].end, pieces[j].at);
+            let (b2, p2) = (pieces[j + 1].end, pieces[j + 1].at);
+            let d = p2 - p0;
+            if d.hypot2() < 1e-12 {
+                continue;
+            }
+            let n = Vec2::new(-d.y, d.x).normalize();
+            // Residuals along n of the samples on either side, each weighted by how much a
+            // move of the join moves the piece there (the parameter for a line, its square for
+            // a quadratic), and the shift that best cancels them.
+            let (mut num, mut den) = (0.0, 0.0);
+            let mut add = |span: &[Point], a: Point, c: Option<Point>, b: Point, towards_end: bool| {
+                let m = span.len() - 1;
+                for (k, &q) in span.iter().enumerate() {
+                    let guess = k as f64 / m as f64;
+                    let (u, on) = match c {
+                        None => {
+                            let ab = b - a;
+                            let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
+                            (u, a + ab * u)
+                        }
+                        Some(c) => {
+                            // Samples are evenly spaced: their index is a fair start.
+                            let u = closest(a, c, b, q, guess).0;
+                            let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
+                            let pt = av * ((1.0 - u) * (1.0 - u)) + cv * (2.0 * u * (1.0 - u)) + bv * (u * u);
+                            (u, pt.to_point())
+                        }
+                    };
+                    let w = if towards_end { u } else { 1.0 - u };
+                    let w = if c.is_some() { w * w } else { w };
+                    num += w * (q - on).dot(n);
+                    den += w * w;
+                }
+            };
+            add(&s[b0..=bj], p0, pieces[j].control, pj, true);
+            add(&s[bj..=b2], pj, pieces[j + 1].control, p2, false);
+            if den < 1e-12 {
+                continue;
+            }
+            let shift = (num / den).clamp(-accuracy, accuracy);
+            if shift.abs() < 1e-3 * accuracy {
+                continue;
+            }
+            let q = pj + n * shift;
+            // Both pieces again with the join at q, kept only if both still fit.
+            let refit = |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
+                match c {
+                    None => line_fits(span, a, b, a2).then_some(None),
+                    Some(_) => {
+                        let (c, u) = quad_through(span, a, b)?;
+                        quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
+                    }
+                }
+            };
+            let (Some(left), Some(right)) = (
+                refit(&s[b0..=bj], p0, pieces[j].control, q),
+                refit(&s[bj..=b2], q, pieces[j + 1].control, p2),
+            ) else {
+                continue;
+            };
+            pieces[j].at = q;
+            pieces[j].control = left;
+            pieces[j + 1].control = right;
+        }
     }
 }
 
@@ -221,6 +355,37 @@ mod tests {
         assert!(d <= 0.5 + 0.1, "max distance {d}");
         let v = iou(&flatten(&path, 0.01), &[ring.clone()]);
         assert!(v > 0.997, "iou {v}");
+    }
+
+    /// Relaxed joins leave the samples and bring a curved run closer, within the accuracy and
+    /// with the same pieces.
+    #[test]
+    fn relaxed_joins_bring_a_curve_closer_with_the_same_pieces() {
+        // An ellipse: its curvature varies along every piece.
+        let ring: Vec<Point> = circle(1.0, 400)
+            .iter()
+            .map(|p| Point::new(300.0 * p.x, 90.0 * p.y))
+            .collect();
+        let mut closed = ring.clone();
+        closed.push(ring[0]);
+        let s = resample_open(&closed, SAMPLE_STEP);
+        let accuracy = 1.0;
+        let greedy_pieces = greedy(&s, accuracy);
+        let mut relaxed = greedy(&s, accuracy);
+        relax(&s, &mut relaxed, accuracy);
+        assert_eq!(relaxed.len(), greedy_pieces.len());
+        let path = |pieces: &[Piece]| {
+            let mut p = BezPath::new();
+            p.move_to(s[0]);
+            emit(pieces, &mut p);
+            p.close_path();
+            p
+        };
+        let (before, after) = (path(&greedy_pieces), path(&relaxed));
+        assert!(max_distance_to(&after, &ring) <= accuracy + 0.05);
+        let iou_of = |p: &BezPath| iou(&flatten(p, 0.01), &[ring.clone()]);
+        let (b, a) = (iou_of(&before), iou_of(&after));
+        assert!(1.0 - a < 0.85 * (1.0 - b), "IoU {b} -> {a}");
     }
 
     #[test]
