@@ -179,16 +179,17 @@ pub fn union(polys: &[Polygon]) -> Vec<Polygon> {
 }
 
 /// The region covered by `a` and not by `b` (each filled with the non-zero rule), as shapes:
-/// each an outer contour (counter-clockwise) and its holes (clockwise).
+/// each an outer contour (counter-clockwise) and its holes (clockwise). The overlay counts the
+/// winding of each side apart, so neither needs simplifying first.
 pub fn difference(a: &[Polygon], b: &[Polygon]) -> Vec<Vec<Polygon>> {
     if a.is_empty() {
         return Vec::new();
     }
-    let sa = to_rings(&union(a));
+    let sa = to_rings(a);
     let shapes = if b.is_empty() {
         sa.simplify_shape(FillRule::NonZero)
     } else {
-        sa.overlay(&to_rings(&union(b)), OverlayRule::Difference, FillRule::NonZero)
+        sa.overlay(&to_rings(b), OverlayRule::Difference, FillRule::NonZero)
     };
     shapes
         .into_iter()
@@ -304,6 +305,34 @@ pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {
     } else {
         shapes_area(&to_rings(&ua).overlay(
             &to_rings(&ub),
+            OverlayRule::Intersect,
+            FillRule::NonZero,
+        ))
+    };
+    let uni = area_a + area_b - inter;
+    if uni <= 0.0 {
+        0.0
+    } else {
+        (inter / uni).clamp(0.0, 1.0)
+    }
+}
+
+/// Intersection over union of the polygons `a` (filled with the non-zero rule, overlaps
+/// counted once) and `region`, which is a union already: simple contours that neither overlap
+/// nor cross, holes reversed (as [`crate::outline::Outline`] holds a glyph). Only `a` is
+/// simplified, for its area; the intersection is one overlay of the two as they are, since
+/// the overlay counts the winding of each side apart.
+pub fn iou_with_region(a: &[Polygon], region: &[Polygon]) -> f64 {
+    let area_a = net_area(&union(a));
+    let area_b = net_area(region);
+    if area_a <= 0.0 && area_b <= 0.0 {
+        return 1.0;
+    }
+    let inter = if a.is_empty() || region.is_empty() {
+        0.0
+    } else {
+        shapes_area(&to_rings(a).overlay(
+            &to_rings(region),
             OverlayRule::Intersect,
             FillRule::NonZero,
         ))

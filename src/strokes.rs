@@ -19,7 +19,7 @@
 
 use crate::cpd::{self, CpdParams};
 use crate::geometry::resample_closed;
-use crate::geometry::{iou, signed_area, Polygon};
+use crate::geometry::{signed_area, Polygon};
 use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
@@ -1429,7 +1429,7 @@ fn register_and_fit(
     }
     take_corners(&mut strokes, outline);
     fill_gaps(&mut strokes, template, outline);
-    let fidelity = iou(&strokes, &outline.contours);
+    let fidelity = crate::geometry::iou_with_region(&strokes, &outline.contours);
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
     Decomposition {
