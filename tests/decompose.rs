@@ -105,15 +105,17 @@ fn the_template_font_is_cut_into_the_template_strokes() {
     );
 }
 
-/// Fonts unlike the templates' Kaiti: the 0.97 / 0.90 is not reached by all of them yet,
-/// so these are regression floors just under the figures measured on these subsets
-/// (WenQuanYi 0.970 / 0.888, FandolHei 0.968 / 0.893, SungtiL 0.950 / 0.864).
+/// Fonts unlike the templates' Kaiti, held to the 0.97 / 0.90 where they reach it.
+/// Measured on these subsets: WenQuanYi 0.9754 / 0.9007 (its 5th percentile floor is 0.895, as
+/// a few glyphs' registration can turn on the last bits of a matrix kernel that differs between
+/// CPUs), FandolHei 0.9754 / 0.9179; SungtiL 0.9535 / 0.8687 does not reach it and has a
+/// regression floor just under its figures.
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
     for (name, mean_floor, p5_floor) in [
-        (HEI, 0.965, 0.88),
-        (FANDOL, 0.96, 0.88),
-        (SONG, 0.945, 0.85),
+        (HEI, 0.97, 0.895),
+        (FANDOL, 0.97, 0.90),
+        (SONG, 0.95, 0.86),
     ] {
         let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
