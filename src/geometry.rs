@@ -178,30 +178,6 @@ pub fn union(polys: &[Polygon]) -> Vec<Polygon> {
     from_shapes(to_rings(polys).simplify_shape(FillRule::NonZero))
 }
 
-/// The region covered by `a` and not by `b` (each filled with the non-zero rule), as shapes:
-/// each an outer contour (counter-clockwise) and its holes (clockwise). The overlay counts the
-/// winding of each side apart, so neither needs simplifying first.
-pub fn difference(a: &[Polygon], b: &[Polygon]) -> Vec<Vec<Polygon>> {
-    if a.is_empty() {
-        return Vec::new();
-    }
-    let sa = to_rings(a);
-    let shapes = if b.is_empty() {
-        sa.simplify_shape(FillRule::NonZero)
-    } else {
-        sa.overlay(&to_rings(b), OverlayRule::Difference, FillRule::NonZero)
-    };
-    shapes
-        .into_iter()
-        .map(|shape| {
-            shape
-                .into_iter()
-                .map(|ring| ring.into_iter().map(|[x, y]| Point::new(x, y)).collect())
-                .collect()
-        })
-        .collect()
-}
-
 /// Area covered by the polygons under the non-zero rule (overlaps counted once).
 pub fn filled_area(polys: &[Polygon]) -> f64 {
     if polys.is_empty() {
@@ -317,31 +293,67 @@ pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {
     }
 }
 
-/// Intersection over union of the polygons `a` (filled with the non-zero rule, overlaps
-/// counted once) and `region`, which is a union already: simple contours that neither overlap
-/// nor cross, holes reversed (as [`crate::outline::Outline`] holds a glyph). Only `a` is
-/// simplified, for its area; the intersection is one overlay of the two as they are, since
-/// the overlay counts the winding of each side apart.
-pub fn iou_with_region(a: &[Polygon], region: &[Polygon]) -> f64 {
-    let area_a = net_area(&union(a));
-    let area_b = net_area(region);
-    if area_a <= 0.0 && area_b <= 0.0 {
-        return 1.0;
+/// How polygons cover a region: their IoU with it, and the parts of it they leave uncovered.
+pub struct Cover {
+    pub iou: f64,
+    /// The uncovered parts as shapes (outer contour counter-clockwise, holes clockwise); empty
+    /// unless asked for.
+    pub gaps: Vec<Vec<Polygon>>,
+}
+
+/// How the polygons `a` (filled with the non-zero rule, overlaps counted once) cover `region`,
+/// which is a union already: simple contours that neither overlap nor cross, holes reversed (as
+/// [`crate::outline::Outline`] holds a glyph). One overlay graph of the two, as they are (it
+/// counts the winding of each side apart), gives their intersection, the union of `a` and, if
+/// `gaps`, the region less `a`.
+pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
+    use i_overlay::core::extract::BooleanExtractionBuffer;
+    use i_overlay::float::overlay::FloatOverlay;
+    let area_region = net_area(region);
+    if a.is_empty() || region.is_empty() {
+        let area_a = filled_area(a);
+        return Cover {
+            iou: if area_a <= 0.0 && area_region <= 0.0 {
+                1.0
+            } else {
+                0.0
+            },
+            gaps: if gaps { vec![region.to_vec()] } else { Vec::new() },
+        };
     }
-    let inter = if a.is_empty() || region.is_empty() {
-        0.0
-    } else {
-        shapes_area(&to_rings(a).overlay(
-            &to_rings(region),
-            OverlayRule::Intersect,
-            FillRule::NonZero,
-        ))
+    let (subj, clip) = (to_rings(region), to_rings(a));
+    let mut overlay = FloatOverlay::with_subj_and_clip(&subj, &clip);
+    let Some(graph) = overlay.build_graph_view(FillRule::NonZero) else {
+        return Cover {
+            iou: 0.0,
+            gaps: Vec::new(),
+        };
     };
-    let uni = area_a + area_b - inter;
-    if uni <= 0.0 {
-        0.0
+    let mut buffer = BooleanExtractionBuffer::default();
+    let inter = shapes_area(&graph.extract_shapes(OverlayRule::Intersect, &mut buffer));
+    let area_a = shapes_area(&graph.extract_shapes(OverlayRule::Clip, &mut buffer));
+    let gaps = if gaps {
+        graph
+            .extract_shapes(OverlayRule::Difference, &mut buffer)
+            .into_iter()
+            .map(|shape| {
+                shape
+                    .into_iter()
+                    .map(|ring| ring.into_iter().map(|[x, y]| Point::new(x, y)).collect())
+                    .collect()
+            })
+            .collect()
     } else {
-        (inter / uni).clamp(0.0, 1.0)
+        Vec::new()
+    };
+    let uni = area_a + area_region - inter;
+    Cover {
+        iou: if uni <= 0.0 {
+            0.0
+        } else {
+            (inter / uni).clamp(0.0, 1.0)
+        },
+        gaps,
     }
 }
 

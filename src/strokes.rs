@@ -19,7 +19,7 @@
 
 use crate::cpd::{self, CpdParams};
 use crate::geometry::resample_closed;
-use crate::geometry::{signed_area, Polygon};
+use crate::geometry::{cover, signed_area, Polygon};
 use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
@@ -564,7 +564,12 @@ const FILL_MIN_AREA: f64 = 4.0;
 /// template's: a stroke end hidden under a crossing stroke in the template stops short of it
 /// here, a square end or a corner beyond the reach of [`take_corners`], a margin along a
 /// side the fit left inside the outline.
-fn fill_gaps(strokes: &mut [Vec<Point>], template: &Template, outline: &Outline) {
+fn fill_gaps(
+    strokes: &mut [Vec<Point>],
+    template: &Template,
+    outline: &Outline,
+    gaps: Vec<Vec<Polygon>>,
+) -> bool {
     let bbox = |rings: &[Polygon]| {
         rings.iter().flatten().fold(
             (
@@ -576,18 +581,18 @@ fn fill_gaps(strokes: &mut [Vec<Point>], template: &Template, outline: &Outline)
             |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
         )
     };
-    let gaps: Vec<(Vec<Polygon>, (f64, f64, f64, f64))> =
-        crate::geometry::difference(&outline.contours, strokes)
-            .into_iter()
-            .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
-            .map(|g| {
-                let b = bbox(&g);
-                (g, b)
-            })
-            .collect();
+    let gaps: Vec<(Vec<Polygon>, (f64, f64, f64, f64))> = gaps
+        .into_iter()
+        .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
+        .map(|g| {
+            let b = bbox(&g);
+            (g, b)
+        })
+        .collect();
     if gaps.is_empty() {
-        return;
+        return false;
     }
+    let mut changed = false;
     for (poly, st) in strokes.iter_mut().zip(&template.strokes) {
         if poly.len() < 3 || !is_simple(poly) {
             continue;
@@ -642,8 +647,10 @@ fn fill_gaps(strokes: &mut [Vec<Point>], template: &Template, outline: &Outline)
             && outside_share(&out, &outline.contours) <= MAX_OUTSIDE
         {
             *poly = out;
+            changed = true;
         }
     }
+    changed
 }
 
 /// The area of triangle `t` inside the glyph, signed by the triangle's orientation.
@@ -1428,8 +1435,13 @@ fn register_and_fit(
         strokes.push(out);
     }
     take_corners(&mut strokes, outline);
-    fill_gaps(&mut strokes, template, outline);
-    let fidelity = crate::geometry::iou_with_region(&strokes, &outline.contours);
+    // The gaps and the IoU come from one overlay; it is made again only if a stroke grew.
+    let before = cover(&outline.contours, &strokes, true);
+    let fidelity = if fill_gaps(&mut strokes, template, outline, before.gaps) {
+        cover(&outline.contours, &strokes, false).iou
+    } else {
+        before.iou
+    };
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
     Decomposition {
@@ -1480,6 +1492,10 @@ mod tests {
         }
     }
 
+    fn gaps_of(glyph: &Outline, strokes: &[Polygon]) -> Vec<Vec<Polygon>> {
+        cover(&glyph.contours, strokes, true).gaps
+    }
+
     /// A horizontal stroke that stops short of the vertical it joins grows across the gap, with
     /// its vertex count kept; a gap wider than the reach is left alone.
     #[test]
@@ -1492,7 +1508,7 @@ mod tests {
         let template = template_of(&[vertical.clone(), short.clone()]);
         let mut strokes = vec![vertical.clone(), short.clone()];
         let before = iou(&strokes, &glyph.contours);
-        fill_gaps(&mut strokes, &template, &glyph);
+        fill_gaps(&mut strokes, &template, &glyph, gaps_of(&glyph, &strokes));
         let after = iou(&strokes, &glyph.contours);
         assert_eq!(strokes[1].len(), short.len());
         assert!(is_simple(&strokes[1]));
@@ -1505,7 +1521,7 @@ mod tests {
             contours: vec![vertical.clone(), square(0.0, 130.0, 120.0, 170.0)],
         };
         let mut strokes = vec![vertical.clone(), far.clone()];
-        fill_gaps(&mut strokes, &template, &glyph);
+        assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps_of(&glyph, &strokes)));
         assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
     }
 
