@@ -1508,7 +1508,8 @@ mod tests {
         let template = template_of(&[vertical.clone(), short.clone()]);
         let mut strokes = vec![vertical.clone(), short.clone()];
         let before = iou(&strokes, &glyph.contours);
-        fill_gaps(&mut strokes, &template, &glyph, gaps_of(&glyph, &strokes));
+        let gaps = gaps_of(&glyph, &strokes);
+        assert!(fill_gaps(&mut strokes, &template, &glyph, gaps));
         let after = iou(&strokes, &glyph.contours);
         assert_eq!(strokes[1].len(), short.len());
         assert!(is_simple(&strokes[1]));
@@ -1521,7 +1522,8 @@ mod tests {
             contours: vec![vertical.clone(), square(0.0, 130.0, 120.0, 170.0)],
         };
         let mut strokes = vec![vertical.clone(), far.clone()];
-        assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps_of(&glyph, &strokes)));
+        let gaps = gaps_of(&glyph, &strokes);
+        assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps));
         assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
     }
 
