@@ -592,6 +592,10 @@ fn fill_gaps(
     if gaps.is_empty() {
         return false;
     }
+    let rings: Vec<Vec<&[Point]>> = gaps
+        .iter()
+        .map(|(g, _)| g.iter().map(|r| r.as_slice()).collect())
+        .collect();
     let mut changed = false;
     for (poly, st) in strokes.iter_mut().zip(&template.strokes) {
         if poly.len() < 3 || !is_simple(poly) {
@@ -610,14 +614,12 @@ fn fill_gaps(
         let mut moved = false;
         for (v, (&p, &nrm)) in poly.iter().zip(&normals).enumerate() {
             let probe = p + nrm;
-            let Some((gap, _)) = gaps.iter().find(|(g, (x0, y0, x1, y1))| {
+            let inside = |((_, (x0, y0, x1, y1)), r): &(&(Vec<Polygon>, _), &Vec<&[Point]>)| {
                 (*x0..=*x1).contains(&probe.x)
                     && (*y0..=*y1).contains(&probe.y)
-                    && crate::triangulate::winding(
-                        &g.iter().map(|r| r.as_slice()).collect::<Vec<_>>(),
-                        probe,
-                    ) != 0
-            }) else {
+                    && crate::triangulate::winding(r, probe) != 0
+            };
+            let Some(((gap, _), _)) = gaps.iter().zip(&rings).find(inside) else {
                 continue;
             };
             let Some(t) = ray_to_boundary(gap, probe, nrm) else {
@@ -1500,8 +1502,12 @@ mod tests {
     /// its vertex count kept; a gap wider than the reach is left alone.
     #[test]
     fn a_stroke_grows_across_a_gap_to_the_stroke_it_joins() {
+        // A glyph's contours are a union (as Outline makes them).
         let glyph = Outline {
-            contours: vec![square(100.0, 0.0, 140.0, 300.0), square(0.0, 130.0, 120.0, 170.0)],
+            contours: crate::geometry::union(&[
+                square(100.0, 0.0, 140.0, 300.0),
+                square(0.0, 130.0, 120.0, 170.0),
+            ]),
         };
         let vertical = square(100.0, 0.0, 140.0, 300.0);
         let short = crate::geometry::resample_closed(&square(0.0, 130.0, 80.0, 170.0), 10.0);
@@ -1519,7 +1525,7 @@ mod tests {
         let far = crate::geometry::resample_closed(&square(0.0, 130.0, 30.0, 170.0), 10.0);
         let template = template_of(&[vertical.clone(), far.clone()]);
         let glyph = Outline {
-            contours: vec![vertical.clone(), square(0.0, 130.0, 120.0, 170.0)],
+            contours: crate::geometry::union(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]),
         };
         let mut strokes = vec![vertical.clone(), far.clone()];
         let gaps = gaps_of(&glyph, &strokes);
