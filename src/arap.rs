@@ -426,14 +426,17 @@ mod tests {
         assert!(gap(&weighted.at(1.0), &dst) < 1e-9);
         // How far the triangle's linear part at t = 0.5 is from its ideal one (Frobenius).
         let t = &tris[heavy];
-        let ideal =
-            rotation(0.5 * plain.angle[heavy]) * (Matrix2::identity() * 0.5 + plain.stretch[heavy] * 0.5);
+        let ideal = rotation(0.5 * plain.angle[heavy])
+            * (Matrix2::identity() * 0.5 + plain.stretch[heavy] * 0.5);
         let off = |pts: &[Point]| {
             let b = edges(pts, t) * edges(&src, t).try_inverse().unwrap();
             (b - ideal).norm()
         };
         let (before, after) = (off(&plain.at(0.5)), off(&weighted.at(0.5)));
-        assert!(before > 1e-3, "the plain solution is not already ideal there: {before}");
+        assert!(
+            before > 1e-3,
+            "the plain solution is not already ideal there: {before}"
+        );
         assert!(after < 0.1 * before, "{after} against {before}");
     }
 

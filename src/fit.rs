@@ -259,30 +259,33 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
             // move of the join moves the piece there (the parameter for a line, its square for
             // a quadratic), and the shift that best cancels them.
             let (mut num, mut den) = (0.0, 0.0);
-            let mut add = |span: &[Point], a: Point, c: Option<Point>, b: Point, towards_end: bool| {
-                let m = span.len() - 1;
-                for (k, &q) in span.iter().enumerate() {
-                    let guess = k as f64 / m as f64;
-                    let (u, on) = match c {
-                        None => {
-                            let ab = b - a;
-                            let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
-                            (u, a + ab * u)
-                        }
-                        Some(c) => {
-                            // Samples are evenly spaced: their index is a fair start.
-                            let u = closest(a, c, b, q, guess).0;
-                            let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
-                            let pt = av * ((1.0 - u) * (1.0 - u)) + cv * (2.0 * u * (1.0 - u)) + bv * (u * u);
-                            (u, pt.to_point())
-                        }
-                    };
-                    let w = if towards_end { u } else { 1.0 - u };
-                    let w = if c.is_some() { w * w } else { w };
-                    num += w * (q - on).dot(n);
-                    den += w * w;
-                }
-            };
+            let mut add =
+                |span: &[Point], a: Point, c: Option<Point>, b: Point, towards_end: bool| {
+                    let m = span.len() - 1;
+                    for (k, &q) in span.iter().enumerate() {
+                        let guess = k as f64 / m as f64;
+                        let (u, on) = match c {
+                            None => {
+                                let ab = b - a;
+                                let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
+                                (u, a + ab * u)
+                            }
+                            Some(c) => {
+                                // Samples are evenly spaced: their index is a fair start.
+                                let u = closest(a, c, b, q, guess).0;
+                                let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
+                                let pt = av * ((1.0 - u) * (1.0 - u))
+                                    + cv * (2.0 * u * (1.0 - u))
+                                    + bv * (u * u);
+                                (u, pt.to_point())
+                            }
+                        };
+                        let w = if towards_end { u } else { 1.0 - u };
+                        let w = if c.is_some() { w * w } else { w };
+                        num += w * (q - on).dot(n);
+                        den += w * w;
+                    }
+                };
             add(&s[b0..=bj], p0, pieces[j].control, pj, true);
             add(&s[bj..=b2], pj, pieces[j + 1].control, p2, false);
             if den < 1e-12 {
@@ -294,15 +297,16 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
             }
             let q = pj + n * shift;
             // Both pieces again with the join at q, kept only if both still fit.
-            let refit = |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
-                match c {
-                    None => line_fits(span, a, b, a2).then_some(None),
-                    Some(_) => {
-                        let (c, u) = quad_through(span, a, b)?;
-                        quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
+            let refit =
+                |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
+                    match c {
+                        None => line_fits(span, a, b, a2).then_some(None),
+                        Some(_) => {
+                            let (c, u) = quad_through(span, a, b)?;
+                            quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
+                        }
                     }
-                }
-            };
+                };
             let (Some(left), Some(right)) = (
                 refit(&s[b0..=bj], p0, pieces[j].control, q),
                 refit(&s[bj..=b2], q, pieces[j + 1].control, p2),

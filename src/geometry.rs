@@ -318,7 +318,11 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
             } else {
                 0.0
             },
-            gaps: if gaps { vec![region.to_vec()] } else { Vec::new() },
+            gaps: if gaps {
+                vec![region.to_vec()]
+            } else {
+                Vec::new()
+            },
         };
     }
     let (subj, clip) = (to_rings(region), to_rings(a));

@@ -637,16 +637,13 @@ fn fill_gaps(
                     .max((tri[0] - tri[2]).hypot2());
                 2.0 * signed_area(&tri) >= FILL_MIN_FATNESS * longest
             };
-            if t + 1.0 > FILL_REACH || !around[v].iter().all(upright) || !stays_simple(&out, v, q)
-            {
+            if t + 1.0 > FILL_REACH || !around[v].iter().all(upright) || !stays_simple(&out, v, q) {
                 continue;
             }
             out[v] = q;
             moved = true;
         }
-        if moved
-            && signed_area(&out) > 0.0
-            && outside_share(&out, &outline.contours) <= MAX_OUTSIDE
+        if moved && signed_area(&out) > 0.0 && outside_share(&out, &outline.contours) <= MAX_OUTSIDE
         {
             *poly = out;
             changed = true;
@@ -1519,7 +1516,10 @@ mod tests {
         let after = iou(&strokes, &glyph.contours);
         assert_eq!(strokes[1].len(), short.len());
         assert!(is_simple(&strokes[1]));
-        assert_eq!(strokes[0], vertical, "nothing borders the vertical's own gap");
+        assert_eq!(
+            strokes[0], vertical,
+            "nothing borders the vertical's own gap"
+        );
         assert!(before < 0.955 && after > 0.97, "IoU {before} -> {after}");
 
         let far = crate::geometry::resample_closed(&square(0.0, 130.0, 30.0, 170.0), 10.0);

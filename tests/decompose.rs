@@ -112,11 +112,9 @@ fn the_template_font_is_cut_into_the_template_strokes() {
 /// regression floor just under its figures.
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
-    for (name, mean_floor, p5_floor) in [
-        (HEI, 0.97, 0.895),
-        (FANDOL, 0.97, 0.90),
-        (SONG, 0.95, 0.86),
-    ] {
+    for (name, mean_floor, p5_floor) in
+        [(HEI, 0.97, 0.895), (FANDOL, 0.97, 0.90), (SONG, 0.95, 0.86)]
+    {
         let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let p5 = percentile(&ious, 5.0);
