@@ -228,12 +228,15 @@ struct Piece {
     control: Option<Point>,
 }
 
-/// Rounds of [`relax`]. On 752 hanzi of AR PL KaitiM GB written at t = 0, two rounds raise
-/// the IoU mean from 0.9751 to 0.9786 for the same size, four to 0.9789.
-const RELAX_ROUNDS: usize = 2;
+/// Rounds of [`relax`]. Measured on 752 hanzi of AR PL KaitiM GB written at t = 0 (IoU mean
+/// 0.9751 unrelaxed, outline stage 1.03 CPU-s): every join, two rounds, 0.9787 for 2.06 s;
+/// joins beside a line, one round, 0.9763 for 1.15 s; WenQuanYi at t = 1 gains 0.0007 of the
+/// 0.0010 every join gives. The cheaper is kept: the fit runs once per glyph and t, and a
+/// family of several t must stay within 1.3× one morph.
+const RELAX_ROUNDS: usize = 1;
 
-/// Moves each join between two pieces of a run off the sample it was cut at, along the normal
-/// of its neighbours' chord, to where the two pieces fit their samples best in the least-squares
+/// Moves each join beside a line off the sample it was cut at, along the normal of its
+/// neighbours' chord, to where the two pieces fit their samples best in the least-squares
 /// sense, keeping both within the accuracy (a quadratic's control point is solved again).
 ///
 /// The greedy fit leaves every join on the data and spends the whole accuracy between joins:
@@ -248,6 +251,11 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
             } else {
                 (pieces[j - 1].end, pieces[j - 1].at)
             };
+            // A join between two quadratics gains little (their control points already centre
+            // the error) and costs two refits.
+            if pieces[j].control.is_some() && pieces[j + 1].control.is_some() {
+                continue;
+            }
             let (bj, pj) = (pieces[j].end, pieces[j].at);
             let (b2, p2) = (pieces[j + 1].end, pieces[j + 1].at);
             let d = p2 - p0;
@@ -271,8 +279,9 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
                                 (u, a + ab * u)
                             }
                             Some(c) => {
-                                // Samples are evenly spaced: their index is a fair start.
-                                let u = closest(a, c, b, q, guess).0;
+                                // Samples are evenly spaced: their index is near enough their
+                                // parameter for a residual.
+                                let u = guess;
                                 let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
                                 let pt = av * ((1.0 - u) * (1.0 - u))
                                     + cv * (2.0 * u * (1.0 - u))
@@ -361,35 +370,44 @@ mod tests {
         assert!(v > 0.997, "iou {v}");
     }
 
-    /// Relaxed joins leave the samples and bring a curved run closer, within the accuracy and
-    /// with the same pieces.
+    /// Relaxed joins leave the samples and bring a gently waving side closer, within the
+    /// accuracy and with the same pieces.
     #[test]
-    fn relaxed_joins_bring_a_curve_closer_with_the_same_pieces() {
-        // An ellipse: its curvature varies along every piece.
-        let ring: Vec<Point> = circle(1.0, 400)
-            .iter()
-            .map(|p| Point::new(300.0 * p.x, 90.0 * p.y))
+    fn relaxed_joins_bring_a_wavy_side_closer_with_the_same_pieces() {
+        // One run between two corners: a side that waves 2 units either way.
+        let s: Vec<Point> = (0..=400)
+            .map(|k| {
+                let x = k as f64 * 1.5;
+                Point::new(x, 2.0 * (x / 150.0 * std::f64::consts::TAU).sin())
+            })
             .collect();
-        let mut closed = ring.clone();
-        closed.push(ring[0]);
-        let s = resample_open(&closed, SAMPLE_STEP);
         let accuracy = 1.0;
         let greedy_pieces = greedy(&s, accuracy);
         let mut relaxed = greedy(&s, accuracy);
         relax(&s, &mut relaxed, accuracy);
         assert_eq!(relaxed.len(), greedy_pieces.len());
-        let path = |pieces: &[Piece]| {
+        assert!(
+            greedy_pieces.iter().any(|p| p.control.is_none()),
+            "lines to relax"
+        );
+        // The region between the side and a base line 50 units below, fitted and not.
+        let ring = |pieces: &[Piece]| {
             let mut p = BezPath::new();
             p.move_to(s[0]);
             emit(pieces, &mut p);
+            p.line_to(Point::new(600.0, -50.0));
+            p.line_to(Point::new(0.0, -50.0));
             p.close_path();
             p
         };
-        let (before, after) = (path(&greedy_pieces), path(&relaxed));
-        assert!(max_distance_to(&after, &ring) <= accuracy + 0.05);
-        let iou_of = |p: &BezPath| iou(&flatten(p, 0.01), &[ring.clone()]);
+        let mut truth = s.clone();
+        truth.push(Point::new(600.0, -50.0));
+        truth.push(Point::new(0.0, -50.0));
+        let (before, after) = (ring(&greedy_pieces), ring(&relaxed));
+        assert!(max_distance_to(&after, &s) <= accuracy + 0.05);
+        let iou_of = |p: &BezPath| iou(&flatten(p, 0.01), &[truth.clone()]);
         let (b, a) = (iou_of(&before), iou_of(&after));
-        assert!(1.0 - a < 0.85 * (1.0 - b), "IoU {b} -> {a}");
+        assert!(a > b + 2e-4, "IoU {b} -> {a}");
     }
 
     #[test]
