@@ -450,9 +450,9 @@ pub fn morph(
             .join("; ")
     );
     // Endpoint fidelity.
-    for (label, input, bytes) in [
-        ("t=0 vs source", &source, &result.fonts[0]),
-        ("t=1 vs target", &target, &result.fonts[2]),
+    for (label, input, bytes, at_source) in [
+        ("t=0 vs source", &source, &result.fonts[0], true),
+        ("t=1 vs target", &target, &result.fonts[2], false),
     ] {
         let file = FontFile {
             spec: crate::input::FontSpec::parse("morphed.ttf")?,
@@ -493,18 +493,19 @@ pub fn morph(
         );
         // What the writing loses: the same glyphs' decomposition IoU (the stroke polygons
         // against the flattened glyph) beside the written font's.
+        let written_iou: std::collections::HashMap<char, f64> =
+            c.glyphs.iter().map(|g| (g.ch, g.iou)).collect();
         let pairs: Vec<(f64, f64)> = r
             .per_glyph
             .iter()
             .filter(|g| g.method == Method::Stroke)
             .filter_map(|g| {
-                let d = if label.starts_with("t=0") {
+                let d = if at_source {
                     g.source_iou
                 } else {
                     g.target_iou
                 }?;
-                let w = c.glyphs.iter().find(|x| x.ch == g.ch)?.iou;
-                Some((d, w))
+                Some((d, *written_iou.get(&g.ch)?))
             })
             .collect();
         let n = pairs.len().max(1) as f64;

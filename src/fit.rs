@@ -7,7 +7,7 @@
 //! 3. Greedily from the start of the run, the longest span that one piece fits within the
 //!    accuracy is taken: a line if every sample is that near the chord, else the quadratic
 //!    through the span's ends whose control point fits the samples best (least squares).
-//! 4. The joins between pieces move off the samples to where their two pieces fit best
+//! 4. The joins beside a line move off the samples to where their two pieces fit best
 //!    ([`relax`]), still within the accuracy.
 //!
 //! Why not kurbo's fitting: `fit_to_bezpath` returns cubics, and converting them to quadratics
@@ -228,13 +228,6 @@ struct Piece {
     control: Option<Point>,
 }
 
-/// Rounds of [`relax`]. Measured on 752 hanzi of AR PL KaitiM GB written at t = 0 (IoU mean
-/// 0.9751 unrelaxed, outline stage 1.03 CPU-s): every join, two rounds, 0.9787 for 2.06 s;
-/// joins beside a line, one round, 0.9763 for 1.15 s; WenQuanYi at t = 1 gains 0.0007 of the
-/// 0.0010 every join gives. The cheaper is kept: the fit runs once per glyph and t, and a
-/// family of several t must stay within 1.3× one morph.
-const RELAX_ROUNDS: usize = 1;
-
 /// Moves each join beside a line off the sample it was cut at, along the normal of its
 /// neighbours' chord, to where the two pieces fit their samples best in the least-squares
 /// sense, keeping both within the accuracy (a quadratic's control point is solved again).
@@ -242,90 +235,92 @@ const RELAX_ROUNDS: usize = 1;
 /// The greedy fit leaves every join on the data and spends the whole accuracy between joins:
 /// a line across a gentle curve lies all on one side of it, and the area between is lost from
 /// the glyph's IoU however unbiased the fit is overall. The run's own ends (corners) stay.
+///
+/// One pass. Measured on 752 hanzi of AR PL KaitiM GB written at t = 0 (IoU mean 0.9751
+/// unrelaxed, outline stage 1.03 CPU-s): every join, two passes, 0.9787 for 2.06 s; joins beside
+/// a line, one pass, 0.9763 for 1.15 s; WenQuanYi at t = 1 gains 0.0007 of the 0.0010 every
+/// join gives. The cheaper is kept: the fit runs once per glyph and t, and a family of several
+/// t must stay within 1.3× one morph.
 fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
     let a2 = accuracy * accuracy;
-    for _ in 0..RELAX_ROUNDS {
-        for j in 0..pieces.len().saturating_sub(1) {
-            let (b0, p0) = if j == 0 {
-                (0, s[0])
-            } else {
-                (pieces[j - 1].end, pieces[j - 1].at)
-            };
-            // A join between two quadratics gains little (their control points already centre
-            // the error) and costs two refits.
-            if pieces[j].control.is_some() && pieces[j + 1].control.is_some() {
-                continue;
-            }
-            let (bj, pj) = (pieces[j].end, pieces[j].at);
-            let (b2, p2) = (pieces[j + 1].end, pieces[j + 1].at);
-            let d = p2 - p0;
-            if d.hypot2() < 1e-12 {
-                continue;
-            }
-            let n = Vec2::new(-d.y, d.x).normalize();
-            // Residuals along n of the samples on either side, each weighted by how much a
-            // move of the join moves the piece there (the parameter for a line, its square for
-            // a quadratic), and the shift that best cancels them.
-            let (mut num, mut den) = (0.0, 0.0);
-            let mut add =
-                |span: &[Point], a: Point, c: Option<Point>, b: Point, towards_end: bool| {
-                    let m = span.len() - 1;
-                    for (k, &q) in span.iter().enumerate() {
-                        let guess = k as f64 / m as f64;
-                        let (u, on) = match c {
-                            None => {
-                                let ab = b - a;
-                                let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
-                                (u, a + ab * u)
-                            }
-                            Some(c) => {
-                                // Samples are evenly spaced: their index is near enough their
-                                // parameter for a residual.
-                                let u = guess;
-                                let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
-                                let pt = av * ((1.0 - u) * (1.0 - u))
-                                    + cv * (2.0 * u * (1.0 - u))
-                                    + bv * (u * u);
-                                (u, pt.to_point())
-                            }
-                        };
-                        let w = if towards_end { u } else { 1.0 - u };
-                        let w = if c.is_some() { w * w } else { w };
-                        num += w * (q - on).dot(n);
-                        den += w * w;
-                    }
-                };
-            add(&s[b0..=bj], p0, pieces[j].control, pj, true);
-            add(&s[bj..=b2], pj, pieces[j + 1].control, p2, false);
-            if den < 1e-12 {
-                continue;
-            }
-            let shift = (num / den).clamp(-accuracy, accuracy);
-            if shift.abs() < 1e-3 * accuracy {
-                continue;
-            }
-            let q = pj + n * shift;
-            // Both pieces again with the join at q, kept only if both still fit.
-            let refit =
-                |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
-                    match c {
-                        None => line_fits(span, a, b, a2).then_some(None),
-                        Some(_) => {
-                            let (c, u) = quad_through(span, a, b)?;
-                            quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
-                        }
-                    }
-                };
-            let (Some(left), Some(right)) = (
-                refit(&s[b0..=bj], p0, pieces[j].control, q),
-                refit(&s[bj..=b2], q, pieces[j + 1].control, p2),
-            ) else {
-                continue;
-            };
-            pieces[j].at = q;
-            pieces[j].control = left;
-            pieces[j + 1].control = right;
+    for j in 0..pieces.len().saturating_sub(1) {
+        let (b0, p0) = if j == 0 {
+            (0, s[0])
+        } else {
+            (pieces[j - 1].end, pieces[j - 1].at)
+        };
+        // A join between two quadratics gains little (their control points already centre
+        // the error) and costs two refits.
+        if pieces[j].control.is_some() && pieces[j + 1].control.is_some() {
+            continue;
         }
+        let (bj, pj) = (pieces[j].end, pieces[j].at);
+        let (b2, p2) = (pieces[j + 1].end, pieces[j + 1].at);
+        let d = p2 - p0;
+        if d.hypot2() < 1e-12 {
+            continue;
+        }
+        let n = Vec2::new(-d.y, d.x).normalize();
+        // Residuals along n of the samples on either side, each weighted by how much a
+        // move of the join moves the piece there (the parameter for a line, its square for
+        // a quadratic), and the shift that best cancels them.
+        let (mut num, mut den) = (0.0, 0.0);
+        let mut add = |span: &[Point], a: Point, c: Option<Point>, b: Point, towards_end: bool| {
+            let m = span.len() - 1;
+            for (k, &q) in span.iter().enumerate() {
+                let (u, on) = match c {
+                    None => {
+                        let ab = b - a;
+                        let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
+                        (u, a + ab * u)
+                    }
+                    Some(c) => {
+                        // Samples are evenly spaced: their index is near enough their
+                        // parameter for a residual.
+                        let u = k as f64 / m as f64;
+                        let (av, cv, bv) = (a.to_vec2(), c.to_vec2(), b.to_vec2());
+                        let pt = av * ((1.0 - u) * (1.0 - u))
+                            + cv * (2.0 * u * (1.0 - u))
+                            + bv * (u * u);
+                        (u, pt.to_point())
+                    }
+                };
+                let w = if towards_end { u } else { 1.0 - u };
+                let w = if c.is_some() { w * w } else { w };
+                num += w * (q - on).dot(n);
+                den += w * w;
+            }
+        };
+        add(&s[b0..=bj], p0, pieces[j].control, pj, true);
+        add(&s[bj..=b2], pj, pieces[j + 1].control, p2, false);
+        if den < 1e-12 {
+            continue;
+        }
+        let shift = (num / den).clamp(-accuracy, accuracy);
+        if shift.abs() < 1e-3 * accuracy {
+            continue;
+        }
+        let q = pj + n * shift;
+        // Both pieces again with the join at q, kept only if both still fit.
+        let refit =
+            |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
+                match c {
+                    None => line_fits(span, a, b, a2).then_some(None),
+                    Some(_) => {
+                        let (c, u) = quad_through(span, a, b)?;
+                        quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
+                    }
+                }
+            };
+        let (Some(left), Some(right)) = (
+            refit(&s[b0..=bj], p0, pieces[j].control, q),
+            refit(&s[bj..=b2], q, pieces[j + 1].control, p2),
+        ) else {
+            continue;
+        };
+        pieces[j].at = q;
+        pieces[j].control = left;
+        pieces[j + 1].control = right;
     }
 }
 

@@ -197,21 +197,23 @@ pub fn intersection_area(a: &[Polygon], b: &[Polygon]) -> f64 {
     shapes_area(&sa.overlay(&sb, OverlayRule::Intersect, FillRule::NonZero))
 }
 
+/// The bounding box (x0, y0, x1, y1) of points; infinite and inverted for none.
+pub fn bbox<'a>(points: impl IntoIterator<Item = &'a Point>) -> (f64, f64, f64, f64) {
+    points.into_iter().fold(
+        (
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ),
+        |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
+    )
+}
+
 /// Area shared by the simple polygon `p` and the region `rings` (simple, non-overlapping
 /// contours, holes reversed — a union), without simplifying either first; contours whose
 /// bounding boxes miss `p`'s are skipped.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
-    let bbox = |r: &[Point]| {
-        r.iter().fold(
-            (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
-        )
-    };
     let (px0, py0, px1, py1) = bbox(p);
     // Only the rings near p matter, and only their part inside p's box (a margin wide): the
     // overlay's cost grows with the glyph's whole outline otherwise.
@@ -220,7 +222,7 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let near: Vec<Polygon> = rings
         .iter()
         .filter(|r| {
-            let (x0, y0, x1, y1) = bbox(r);
+            let (x0, y0, x1, y1) = bbox(r.iter());
             x0 <= px1 && px0 <= x1 && y0 <= py1 && py0 <= y1
         })
         .map(|r| clip_to_box(r, window))
@@ -340,12 +342,7 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
         graph
             .extract_shapes(OverlayRule::Difference, &mut buffer)
             .into_iter()
-            .map(|shape| {
-                shape
-                    .into_iter()
-                    .map(|ring| ring.into_iter().map(|[x, y]| Point::new(x, y)).collect())
-                    .collect()
-            })
+            .map(|shape| from_shapes(vec![shape]))
             .collect()
     } else {
         Vec::new()

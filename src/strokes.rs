@@ -570,22 +570,11 @@ fn fill_gaps(
     outline: &Outline,
     gaps: Vec<Vec<Polygon>>,
 ) -> bool {
-    let bbox = |rings: &[Polygon]| {
-        rings.iter().flatten().fold(
-            (
-                f64::INFINITY,
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                f64::NEG_INFINITY,
-            ),
-            |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
-        )
-    };
     let gaps: Vec<(Vec<Polygon>, (f64, f64, f64, f64))> = gaps
         .into_iter()
         .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
         .map(|g| {
-            let b = bbox(&g);
+            let b = crate::geometry::bbox(g.iter().flatten());
             (g, b)
         })
         .collect();
@@ -614,14 +603,15 @@ fn fill_gaps(
         let mut moved = false;
         for (v, (&p, &nrm)) in poly.iter().zip(&normals).enumerate() {
             let probe = p + nrm;
-            let inside = |((_, (x0, y0, x1, y1)), r): &(&(Vec<Polygon>, _), &Vec<&[Point]>)| {
-                (*x0..=*x1).contains(&probe.x)
-                    && (*y0..=*y1).contains(&probe.y)
-                    && crate::triangulate::winding(r, probe) != 0
-            };
-            let Some(((gap, _), _)) = gaps.iter().zip(&rings).find(inside) else {
+            let Some(g) = (0..gaps.len()).find(|&g| {
+                let (x0, y0, x1, y1) = gaps[g].1;
+                (x0..=x1).contains(&probe.x)
+                    && (y0..=y1).contains(&probe.y)
+                    && crate::triangulate::winding(&rings[g], probe) != 0
+            }) else {
                 continue;
             };
+            let gap = &gaps[g].0;
             let Some(t) = ray_to_boundary(gap, probe, nrm) else {
                 continue;
             };
@@ -675,18 +665,7 @@ struct SampleGrid {
 
 impl SampleGrid {
     fn new(samples: &Samples, cell: f64) -> SampleGrid {
-        let (mut x0, mut y0, mut x1, mut y1) = (
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for p in &samples.pts {
-            x0 = x0.min(p.x);
-            y0 = y0.min(p.y);
-            x1 = x1.max(p.x);
-            y1 = y1.max(p.y);
-        }
+        let (x0, y0, x1, y1) = crate::geometry::bbox(&samples.pts);
         if !x0.is_finite() {
             return SampleGrid {
                 origin: Point::ZERO,

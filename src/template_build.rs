@@ -680,18 +680,7 @@ use kurbo::ParamCurveNearest;
 
 /// Whether `p` lies inside `ring` by more than `margin`.
 fn inside_by(ring: &[Point], p: Point, margin: f64) -> bool {
-    let (mut x0, mut y0, mut x1, mut y1) = (
-        f64::INFINITY,
-        f64::INFINITY,
-        f64::NEG_INFINITY,
-        f64::NEG_INFINITY,
-    );
-    for q in ring {
-        x0 = x0.min(q.x);
-        y0 = y0.min(q.y);
-        x1 = x1.max(q.x);
-        y1 = y1.max(q.y);
-    }
+    let (x0, y0, x1, y1) = crate::geometry::bbox(ring);
     if p.x <= x0 || p.x >= x1 || p.y <= y0 || p.y >= y1 {
         return false;
     }
