@@ -18,4 +18,5 @@ if [ ! -f "$data/node_modules/hanzi-writer-data/package.json" ]; then
   npm install --silent --no-audit --no-fund --prefix "$data" hanzi-writer-data@2.0.1 >/dev/null
 fi
 export ZIMORPH_HANZI_DATA="$PWD/$data/node_modules/hanzi-writer-data"
-exec cargo test --release "$@"
+# The release profile's cross-crate optimisation would be redone for every test binary.
+exec cargo test --profile fast-build "$@"

@@ -619,6 +619,19 @@ pub fn synthetic(limit: Option<usize>) -> Result<String> {
             1000.0 * s.seconds_per_char,
             start.elapsed().as_secs_f64()
         );
+        if strength == Strength::None {
+            // What fails with no change at all is a limit of the method, not of registration.
+            let list: Vec<String> = trials
+                .iter()
+                .filter(|t| !t.correct())
+                .take(30)
+                .map(|t| {
+                    let (k, w) = t.worst().unwrap_or((0, 0.0));
+                    format!("{} (stroke {k} {w:.2})", t.ch)
+                })
+                .collect();
+            let _ = writeln!(out, "        wrong with no change: {}", list.join(", "));
+        }
         for t in trials
             .iter()
             .filter(|t| !t.correct() && t.strength != Strength::None)

@@ -94,14 +94,12 @@ pub struct Deformation {
 impl Deformation {
     /// Moves a point by the field.
     pub fn apply(&self, p: Point) -> Point {
-        let z = (p.to_vec2() - self.centre) / self.scale;
-        let k = -0.5 / (self.beta * self.beta);
-        let mut d = Vec2::ZERO;
-        for (y, w) in self.y.iter().zip(&self.w) {
-            let g = (k * (z - *y).hypot2()).exp();
-            d += *w * g;
-        }
-        ((z + d) * self.scale + self.centre).to_point()
+        self.apply_all(&[p])[0]
+    }
+
+    /// Moves many points by the field, each as [`Deformation::apply`] would.
+    pub fn apply_all(&self, points: &[Point]) -> Vec<Point> {
+        carry_all(self, points)
     }
 
     /// The identity field.
@@ -114,6 +112,40 @@ impl Deformation {
             w: Vec::new(),
         }
     }
+}
+
+/// [`Deformation::apply_all`], with the loop over the points innermost so that it vectorises
+/// (the kernel's exponentials are most of a glyph's carrying cost); each point's sum still runs
+/// over Y in order, so a point moves the same whatever else is carried with it.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn carry_all(def: &Deformation, points: &[Point]) -> Vec<Point> {
+    let k = -0.5 / (def.beta * def.beta);
+    let zx: Vec<f64> = points
+        .iter()
+        .map(|p| (p.x - def.centre.x) / def.scale)
+        .collect();
+    let zy: Vec<f64> = points
+        .iter()
+        .map(|p| (p.y - def.centre.y) / def.scale)
+        .collect();
+    let mut dx = vec![0.0; points.len()];
+    let mut dy = vec![0.0; points.len()];
+    for (y, w) in def.y.iter().zip(&def.w) {
+        for (((px, py), ax), ay) in zx.iter().zip(&zy).zip(&mut dx).zip(&mut dy) {
+            let (ex, ey) = (px - y.x, py - y.y);
+            let g = fine_exp((k * (ex * ex + ey * ey)).max(-700.0));
+            *ax += w.x * g;
+            *ay += w.y * g;
+        }
+    }
+    (0..points.len())
+        .map(|i| {
+            Point::new(
+                (zx[i] + dx[i]) * def.scale + def.centre.x,
+                (zy[i] + dy[i]) * def.scale + def.centre.y,
+            )
+        })
+        .collect()
 }
 
 /// Both sets in X's normalised frame (zero mean, unit variance of X), with the centre and scale.
@@ -142,8 +174,44 @@ impl CpdStats {
 
 /// e^x for −700 < x ≤ 0, to about 1e-8 relative: 2^i·2^f, i the nearest integer, with the
 /// degree-6 Taylor polynomial of 2^f on [−½, ½]. The E-step spends most of its time in exp.
-#[inline]
+#[inline(always)]
 pub fn fast_exp(x: f64) -> f64 {
+    exp_by(
+        x,
+        &[
+            1.0,
+            std::f64::consts::LN_2,
+            0.240_226_506_959_100_7,
+            0.055_504_108_664_821_58,
+            0.009_618_129_107_628_477,
+            0.001_333_355_814_642_844,
+            0.000_154_035_303_933_816_1,
+        ],
+    )
+}
+
+/// e^x for −700 < x ≤ 0 to about 1e-15 relative, as libm's is: the degree-13 Taylor polynomial
+/// (lnⁿ2 / n!) in [`fast_exp`]'s scheme. Unlike libm's it is inlined, so a loop of it
+/// vectorises; the deformation field needs the full precision (its weights solve an
+/// ill-conditioned system exactly).
+#[inline(always)]
+pub fn fine_exp(x: f64) -> f64 {
+    const C: [f64; 14] = {
+        let mut c = [1.0; 14];
+        let mut n = 1;
+        while n < 14 {
+            c[n] = c[n - 1] * std::f64::consts::LN_2 / n as f64;
+            n += 1;
+        }
+        c
+    };
+    exp_by(x, &C)
+}
+
+/// 2^i·p(f) with t = x·log₂e = i + f, i the nearest integer and p (coefficients lowest first)
+/// approximating 2^f on [−½, ½].
+#[inline(always)]
+fn exp_by(x: f64, coefficients: &[f64]) -> f64 {
     // Round to the nearest integer by adding and removing 1.5·2⁵², which leaves the integer in
     // the low mantissa bits: no call to libm's round.
     const MAGIC: f64 = 6_755_399_441_055_744.0;
@@ -151,13 +219,7 @@ pub fn fast_exp(x: f64) -> f64 {
     let r = t + MAGIC;
     let i = r - MAGIC;
     let f = t - i;
-    // 2^f on [−½, ½].
-    let p = 1.0
-        + f * (std::f64::consts::LN_2
-            + f * (0.240_226_506_959_100_7
-                + f * (0.055_504_108_664_821_58
-                    + f * (0.009_618_129_107_628_477
-                        + f * (0.001_333_355_814_642_844 + f * 0.000_154_035_303_933_816_1)))));
+    let p = coefficients.iter().rev().fold(0.0, |acc, &c| acc * f + c);
     let n = (r.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
     f64::from_bits((n.wrapping_add(1023) as u64) << 52) * p
 }
@@ -187,6 +249,7 @@ fn em(
     mut m_step: impl FnMut(&Posterior, f64) -> Option<(f64, Vec<Vec2>)>,
 ) -> CpdStats {
     let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(xs, &ty));
+    let mut work = EStepWork::new(xs, ty.len());
     let mut prev = f64::INFINITY;
     let mut stats = CpdStats {
         iterations: 0,
@@ -194,7 +257,7 @@ fn em(
         sigma2: sigma2 * scale * scale,
     };
     for it in 0..params.max_iterations {
-        let post = e_step(xs, &ty, sigma2, params.w);
+        let post = e_step(xs, &ty, sigma2, params.w, &mut work);
         stats.iterations = it + 1;
         if post.np < 1e-9 {
             break;
@@ -215,27 +278,61 @@ fn em(
     stats
 }
 
+/// The E-step's buffers, made once per registration and reused by every iteration: X's
+/// coordinates apart (so that the Gaussians' loop vectorises), and the rows of unnormalised
+/// Gaussians — row m covers columns `start[m]..` of X, its values at
+/// `g[offset[m]..offset[m + 1]]`.
+struct EStepWork {
+    xx: Vec<f64>,
+    xy: Vec<f64>,
+    start: Vec<usize>,
+    offset: Vec<usize>,
+    g: Vec<f64>,
+    denom: Vec<f64>,
+}
+
+impl EStepWork {
+    fn new(x: &[Vec2], m: usize) -> EStepWork {
+        EStepWork {
+            xx: x.iter().map(|v| v.x).collect(),
+            xy: x.iter().map(|v| v.y).collect(),
+            start: Vec::with_capacity(m),
+            offset: Vec::with_capacity(m + 1),
+            g: Vec::with_capacity(m * x.len()),
+            denom: Vec::with_capacity(x.len()),
+        }
+    }
+}
+
 /// The E-step (paper eq. 7). `x` must be sorted by its x coordinate ([`normalise`] does it):
 /// a centroid's Gaussian is then evaluated only over the run of X within the cutoff in x,
 /// found by binary search, which once σ has shrunk is a small part of X.
-fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64) -> Posterior {
+///
+/// Compiled a second time for AVX2, chosen at run time where the CPU has it: the Gaussians'
+/// loop then runs four lanes wide instead of two. The arithmetic is the same in both (no fused
+/// multiply-adds, sums in the same order), so the result is too.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) -> Posterior {
     let (n, m) = (x.len(), ty.len());
     debug_assert!(x.windows(2).all(|p| p[0].x <= p[1].x));
     let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
     let k = -0.5 / sigma2;
     let cutoff = 30.0 * sigma2; // below exp(−15)
     let reach = cutoff.sqrt();
-    // Unnormalised Gaussians, row by row: row m covers columns start[m].. of X, its values at
-    // g[offset[m]..offset[m + 1]].
-    let mut start = Vec::with_capacity(m);
-    let mut offset = Vec::with_capacity(m + 1);
+    let EStepWork {
+        xx,
+        xy,
+        start,
+        offset,
+        g,
+        denom,
+    } = work;
+    start.clear();
+    offset.clear();
     offset.push(0);
-    let mut g = Vec::new();
-    let mut denom = vec![c; n];
-    // X's coordinates apart, and each row's values written into a slice sized beforehand,
-    // with the cutoff as a select rather than a branch, so that the loop vectorises.
-    let xx: Vec<f64> = x.iter().map(|v| v.x).collect();
-    let xy: Vec<f64> = x.iter().map(|v| v.y).collect();
+    g.clear();
+    denom.clear();
+    denom.resize(n, c);
     for ym in ty {
         let lo = xx.partition_point(|&v| v < ym.x - reach);
         let hi = xx.partition_point(|&v| v <= ym.x + reach);
@@ -475,6 +572,8 @@ mod tests {
             let x = -(k as f64) * 0.0173;
             let (a, b) = (fast_exp(x), x.exp());
             assert!(((a - b) / b).abs() < 1e-6, "exp({x}): {a} vs {b}");
+            let a = fine_exp(x);
+            assert!(((a - b) / b).abs() < 1e-13, "fine exp({x}): {a} vs {b}");
         }
     }
 

@@ -5,6 +5,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use zimorph::charset::Charset;
 
+/// The pipeline allocates many small, short-lived vectors per glyph on every thread; mimalloc
+/// serves them from thread-local pages (measured in `bench decompose`, see README: Benchmarks).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Make new Chinese fonts by morphing between two existing ones.
 #[derive(Parser)]
 #[command(name = "zimorph", version, about)]

@@ -43,7 +43,7 @@ use std::time::Instant;
 /// AR PL KaitiM GB → WenQuanYi Micro Hei (all hanzi): accuracy 1.0 gives t = 0 IoU 0.9745 and
 /// a t = 0.5 font 1.39 × the inputs' mean size; 0.8 gives 0.9773 and 1.49 ×. `--accuracy`
 /// sets it.
-pub const FIT_ACCURACY: f64 = 1.0;
+pub const FIT_ACCURACY: f64 = 0.9;
 
 /// A stroke morph is used only where the strokes reconstruct both glyphs at least this well
 /// (IoU of their union against the glyph): below it the strokes were not found, and morphing

@@ -238,15 +238,21 @@ fn vertex_normals(poly: &[Point]) -> Vec<Vec2> {
 /// counter-clockwise polygon).
 fn segment_distance(a: Point, b: Point, p: Point) -> (f64, Vec2) {
     let ab = b - a;
+    let l = ab.hypot2().sqrt().max(1e-12);
+    (point_segment_d2(a, b, p), Vec2::new(ab.y / l, -ab.x / l))
+}
+
+/// Squared distance from `p` to segment `ab`.
+#[inline]
+fn point_segment_d2(a: Point, b: Point, p: Point) -> f64 {
+    let ab = b - a;
     let l2 = ab.hypot2();
     let t = if l2 > 0.0 {
         ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let d = (p - a.lerp(b, t)).hypot2();
-    let l = l2.sqrt().max(1e-12);
-    (d, Vec2::new(ab.y / l, -ab.x / l))
+    (p - a.lerp(b, t)).hypot2()
 }
 
 /// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
@@ -336,18 +342,24 @@ impl EdgeGrid {
         }
         let (cx0, cy0) = self.cell_of(lo);
         let (cx1, cy1) = self.cell_of(hi);
+        // Distances first; the normal only of each polygon's winner.
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
                 for &(s, i) in &self.cells[cy * self.cols + cx] {
                     let poly = &polys[s as usize];
                     let n = poly.len();
-                    let (d, nrm) =
-                        segment_distance(poly[i as usize], poly[(i as usize + 1) % n], p);
+                    let d = point_segment_d2(poly[i as usize], poly[(i as usize + 1) % n], p);
                     let best = &mut out[s as usize];
                     if d < best.0 || (d == best.0 && i < best.1) {
-                        *best = (d, i, nrm);
+                        *best = (d, i, Vec2::ZERO);
                     }
                 }
+            }
+        }
+        for (best, poly) in out.iter_mut().zip(polys) {
+            if best.0.is_finite() {
+                let i = best.1 as usize;
+                best.2 = segment_distance(poly[i], poly[(i + 1) % poly.len()], p).1;
             }
         }
     }
@@ -1217,17 +1229,17 @@ fn register_and_fit(
         warnings.push(Warning::NotConverged { stage: "non-rigid" });
     }
     lap(2, &mut timings);
-    let carry = |p: Point| field.apply(aff.apply(p));
-    let medians: Vec<Vec<Point>> = template
-        .strokes
-        .iter()
-        .map(|s| s.median.iter().map(|p| carry(*p)).collect())
+    // Every median and outline point of the template, carried at once.
+    let parts = || {
+        let medians = template.strokes.iter().map(|s| s.median.as_slice());
+        medians.chain(template.strokes.iter().map(|s| s.outline.as_slice()))
+    };
+    let all: Vec<Point> = parts().flatten().map(|p| aff.apply(*p)).collect();
+    let mut moved = field.apply_all(&all).into_iter();
+    let mut carried: Vec<Polygon> = parts()
+        .map(|part| moved.by_ref().take(part.len()).collect())
         .collect();
-    let carried: Vec<Polygon> = template
-        .strokes
-        .iter()
-        .map(|s| s.outline.iter().map(|p| carry(*p)).collect())
-        .collect();
+    let medians: Vec<Vec<Point>> = carried.drain(..template.strokes.len()).collect();
 
     // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
     //    the same way.
