@@ -91,8 +91,16 @@ fn line_fits(span: &[Point], p0: Point, p2: Point, a2: f64) -> bool {
 
 /// Whether every sample of `span` between its ends lies within √a2 of the quadratic
 /// (p0, p1, p2); `u` holds the samples' parameters to start the nearest-point search from.
+///
+/// The curve's point at a sample's own parameter is tried first: any point of the curve within
+/// the accuracy is enough, and after [`quad_through`] most are, so the nearest-point search
+/// runs only for the rest.
 fn quad_fits(span: &[Point], p0: Point, p1: Point, p2: Point, u: &[f64], a2: f64) -> bool {
-    (1..span.len() - 1).all(|k| closest(p0, p1, p2, span[k], u[k]).1 <= a2)
+    let q = kurbo::QuadBez::new(p0, p1, p2);
+    (1..span.len() - 1).all(|k| {
+        (kurbo::ParamCurve::eval(&q, u[k]) - span[k]).hypot2() <= a2
+            || closest(p0, p1, p2, span[k], u[k]).1 <= a2
+    })
 }
 
 /// The quadratic from p0 to p2 closest to the samples of `span`: its control point, and the
