@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use zimorph::charset::Charset;
 
 /// The pipeline allocates many small, short-lived vectors per glyph on every thread; mimalloc
-/// serves them from thread-local pages (measured in `bench decompose`, see README: Benchmarks).
+/// serves them from thread-local pages (−4 % user time decomposing 400 WenQuanYi hanzi on one
+/// thread, for about 40 MB more peak memory in a whole-GB2312 morph).
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -40,9 +40,10 @@ use std::time::Instant;
 /// writer's quadratic conversion and grid rounding add at most about half a unit more).
 ///
 /// The morphed boundary is a polygon; the fit trades closeness against points. Measured on
-/// AR PL KaitiM GB → WenQuanYi Micro Hei (all hanzi): accuracy 1.0 gives t = 0 IoU 0.9745 and
-/// a t = 0.5 font 1.39 × the inputs' mean size; 0.8 gives 0.9773 and 1.49 ×. `--accuracy`
-/// sets it.
+/// AR PL KaitiM GB → WenQuanYi Micro Hei (all GB2312, `bash scripts/bench-morph.sh`, relaxed
+/// joins): accuracy 1.0 gives hanzi IoU t = 0 0.9758, t = 1 0.9697 and a t = 0.5 font 1.40 × the
+/// inputs' mean size; 0.9 gives 0.9770, 0.9701 and 1.45 ×, the closest within the 1.5 × the
+/// size may take. `--accuracy` sets it.
 pub const FIT_ACCURACY: f64 = 0.9;
 
 /// A stroke morph is used only where the strokes reconstruct both glyphs at least this well

@@ -238,21 +238,15 @@ fn vertex_normals(poly: &[Point]) -> Vec<Vec2> {
 /// counter-clockwise polygon).
 fn segment_distance(a: Point, b: Point, p: Point) -> (f64, Vec2) {
     let ab = b - a;
-    let l = ab.hypot2().sqrt().max(1e-12);
-    (point_segment_d2(a, b, p), Vec2::new(ab.y / l, -ab.x / l))
-}
-
-/// Squared distance from `p` to segment `ab`.
-#[inline]
-fn point_segment_d2(a: Point, b: Point, p: Point) -> f64 {
-    let ab = b - a;
     let l2 = ab.hypot2();
     let t = if l2 > 0.0 {
         ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    (p - a.lerp(b, t)).hypot2()
+    let d = (p - a.lerp(b, t)).hypot2();
+    let l = l2.sqrt().max(1e-12);
+    (d, Vec2::new(ab.y / l, -ab.x / l))
 }
 
 /// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
@@ -342,24 +336,18 @@ impl EdgeGrid {
         }
         let (cx0, cy0) = self.cell_of(lo);
         let (cx1, cy1) = self.cell_of(hi);
-        // Distances first; the normal only of each polygon's winner.
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
                 for &(s, i) in &self.cells[cy * self.cols + cx] {
                     let poly = &polys[s as usize];
                     let n = poly.len();
-                    let d = point_segment_d2(poly[i as usize], poly[(i as usize + 1) % n], p);
+                    let (d, nrm) =
+                        segment_distance(poly[i as usize], poly[(i as usize + 1) % n], p);
                     let best = &mut out[s as usize];
                     if d < best.0 || (d == best.0 && i < best.1) {
-                        *best = (d, i, Vec2::ZERO);
+                        *best = (d, i, nrm);
                     }
                 }
-            }
-        }
-        for (best, poly) in out.iter_mut().zip(polys) {
-            if best.0.is_finite() {
-                let i = best.1 as usize;
-                best.2 = segment_distance(poly[i], poly[(i + 1) % poly.len()], p).1;
             }
         }
     }
