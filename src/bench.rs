@@ -619,6 +619,23 @@ pub fn synthetic(limit: Option<usize>) -> Result<String> {
             1000.0 * s.seconds_per_char,
             start.elapsed().as_secs_f64()
         );
+        // How far off the wrong characters are: just under the bar, or a stroke lost.
+        let mut bands = [0usize; 3];
+        for t in trials.iter().filter(|t| !t.correct()) {
+            let w = t.worst().map_or(0.0, |w| w.1);
+            bands[if w >= 0.7 {
+                0
+            } else if w >= 0.5 {
+                1
+            } else {
+                2
+            }] += 1;
+        }
+        let _ = writeln!(
+            out,
+            "        wrong by worst stroke IoU: 0.7-0.8 {}, 0.5-0.7 {}, below 0.5 {}",
+            bands[0], bands[1], bands[2]
+        );
         if strength == Strength::None {
             // What fails with no change at all is a limit of the method, not of registration.
             let list: Vec<String> = trials

@@ -9,8 +9,9 @@
 //! 3. *Stroke registration.* Each visible key point is snapped to the nearest sample of its own
 //!    stroke's part of the outline, and the samples between two snapped key points are placed
 //!    evenly along the real outline between them (a visible stretch may pass from one contour
-//!    to another inside the glyph, where this font's strokes join and the template's do not);
-//!    hidden points follow the visible ones. A stroke whose outline cannot be fitted that way is
+//!    to another inside the glyph, where this font's strokes join and the template's do not;
+//!    where the outline between them runs round a stroke that joins this one, the way cuts
+//!    across the join instead, see [`Samples::way`]); hidden points follow the visible ones. A stroke whose outline cannot be fitted that way is
 //!    rebuilt as its registered median swept with the glyph's own width (`sweep`), and only
 //!    failing that kept as the field carried it.
 //!
@@ -206,6 +207,69 @@ impl Samples {
         s
     }
 
+    /// The samples of contour `c` strictly between arc lengths `a0` and `a1` (`a0 <= a1`,
+    /// unwrapped: `a1` may pass the contour's length), with their unwrapped arc lengths.
+    fn between(&self, c: usize, a0: f64, a1: f64) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let (start, n, len) = self.rings[c];
+        let arcs = &self.arc[start..start + n];
+        let lap = (a0 / len).floor();
+        let first = arcs.partition_point(|&v| v <= a0 - lap * len);
+        (first..)
+            .map(move |k| {
+                let (turns, i) = (k / n, k % n);
+                (start + i, arcs[i] + (lap + turns as f64) * len)
+            })
+            .take_while(move |&(_, a)| a < a1)
+            .take(n)
+    }
+
+    /// The way from arc length `a0` to `a1` along contour `c` (unwrapped, `a0 <= a1`), with
+    /// every detour through samples that `foreign` claims cut off by its chord.
+    ///
+    /// Where another stroke joins this one, the glyph's outline leaves this stroke's edge,
+    /// runs round the other stroke and comes back: walking it would wrap this stroke round the
+    /// other one. A foreign stretch counts as a detour only when it is much longer than its
+    /// chord, so an edge merely labelled to a neighbour (it runs about straight) is kept.
+    fn way(&self, c: usize, a0: f64, a1: f64, foreign: &dyn Fn(usize) -> bool) -> Way {
+        let mut pieces = Vec::new();
+        // The start of the stretch of outline not yet emitted, and where a foreign run began
+        // (the arc of the last own sample before it).
+        let mut from = a0;
+        let mut run_from: Option<f64> = None;
+        let close = |pieces: &mut Vec<Piece>, start: f64, end: f64, from: &mut f64| {
+            let (p, q) = (self.at(c, start), self.at(c, end));
+            let chord = (q - p).hypot();
+            if end - start > 2.0 * chord + DETOUR_SLACK {
+                if start > *from {
+                    pieces.push(Piece::Along(*from, start));
+                }
+                pieces.push(Piece::Chord(p, q));
+                *from = end;
+            }
+        };
+        for (i, a) in self.between(c, a0, a1) {
+            match (foreign(i), run_from) {
+                (true, None) => run_from = Some((a - SAMPLE_STEP).max(a0)),
+                (false, Some(start)) => {
+                    close(&mut pieces, start, a, &mut from);
+                    run_from = None;
+                }
+                _ => {}
+            }
+        }
+        if let Some(start) = run_from {
+            close(&mut pieces, start, a1, &mut from);
+        }
+        if a1 > from || pieces.is_empty() {
+            pieces.push(Piece::Along(from, a1));
+        }
+        Way {
+            contour: c,
+            length: pieces.iter().map(|p| p.length()).sum(),
+            pieces,
+        }
+    }
+
     /// The point at arc length `a` (wrapped) along contour `c`.
     fn at(&self, c: usize, a: f64) -> Point {
         let (start, n, len) = self.rings[c];
@@ -219,6 +283,55 @@ impl Samples {
             0.0
         };
         self.pts[start + i].lerp(self.pts[start + (i + 1) % n], f)
+    }
+}
+
+/// A foreign stretch of outline this much longer than twice its chord is a detour round
+/// another stroke (template units).
+const DETOUR_SLACK: f64 = 10.0;
+
+/// A part of a [`Way`]: a stretch of one contour (unwrapped arc lengths), or a straight chord.
+enum Piece {
+    Along(f64, f64),
+    Chord(Point, Point),
+}
+
+impl Piece {
+    fn length(&self) -> f64 {
+        match self {
+            Piece::Along(a, b) => b - a,
+            Piece::Chord(p, q) => (*q - *p).hypot(),
+        }
+    }
+}
+
+/// A way along a contour with detours round other strokes cut short ([`Samples::way`]).
+struct Way {
+    contour: usize,
+    pieces: Vec<Piece>,
+    length: f64,
+}
+
+impl Way {
+    /// The point at fraction `f` of the way's length.
+    fn at(&self, samples: &Samples, f: f64) -> Point {
+        let mut rest = f * self.length;
+        for (k, piece) in self.pieces.iter().enumerate() {
+            let l = piece.length();
+            if rest <= l || k + 1 == self.pieces.len() {
+                let u = if l > 0.0 {
+                    (rest / l).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                return match piece {
+                    Piece::Along(a, b) => samples.at(self.contour, a + (b - a) * u),
+                    Piece::Chord(p, q) => p.lerp(*q, u),
+                };
+            }
+            rest -= l;
+        }
+        samples.at(self.contour, 0.0)
     }
 }
 
@@ -859,7 +972,8 @@ impl Group {
 /// Fits one visible run of a carried stroke polygon onto the real outline. Its anchors (run
 /// ends and key points) are snapped; consecutive anchors on one contour form a group, and in
 /// each group the anchors in order along the contour are kept and the points between them are
-/// spaced evenly along the outline. A run can pass from one contour to another where the
+/// spaced evenly along the outline (cutting across where the outline runs round a stroke that
+/// joins this one: samples that `foreign` gives to another stroke). A run can pass from one contour to another where the
 /// glyph's strokes join differently from the template's (an edge running past a counter, then
 /// along the outside): the points between two groups go straight from one to the other. Points
 /// before the first and after the last group continue along their contour.
@@ -871,6 +985,7 @@ fn fit_run(
     key_points: &[u16],
     samples: &Samples,
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
+    foreign: &dyn Fn(usize) -> bool,
     rings: &[&[Point]],
     out: &mut [Point],
 ) {
@@ -983,9 +1098,9 @@ fn fit_run(
         for w in keep.windows(2) {
             let ((ka, aa), (kb, ab)) = (w[0], w[1]);
             let steps = kb - ka;
+            let way = samples.way(*contour, base + aa, base + ab, foreign);
             for j in 0..=steps {
-                out[idx[ka + j]] =
-                    samples.at(*contour, base + aa + (ab - aa) * j as f64 / steps as f64);
+                out[idx[ka + j]] = way.at(samples, j as f64 / steps as f64);
             }
         }
         if let [(k, a)] = keep[..] {
@@ -1017,10 +1132,9 @@ fn fit_run(
             let (contour, base) = (first.contour, first.base);
             let len = samples.rings[contour].2;
             let steps = m - kl + kf;
-            let af = af + len;
+            let way = samples.way(contour, base + al, base + af + len, foreign);
             for j in 1..steps {
-                out[idx[(kl + j) % m]] =
-                    samples.at(contour, base + al + (af - al) * j as f64 / steps as f64);
+                out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
             }
             return;
         }
@@ -1291,6 +1405,8 @@ fn register_and_fit(
             }
             best.map(|b| b.1)
         };
+        // A sample labelled to another stroke, or to none, is not this stroke's outline.
+        let foreign = |i: usize| labels[i].is_some_and(|l| l != s as u16);
         // Fit every visible run. If the result crosses itself, leave out the one run whose fit
         // causes it; failing that, add runs one at a time, keeping those that stay simple.
         let runs = visible_runs(&st.visible);
@@ -1305,6 +1421,7 @@ fn register_and_fit(
                     &st.key_points,
                     &samples,
                     &snap,
+                    &foreign,
                     &rings,
                     &mut o,
                 );
@@ -1510,6 +1627,62 @@ mod tests {
         let gaps = gaps_of(&glyph, &strokes);
         assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps));
         assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
+    }
+
+    /// Where another stroke joins this one's side, the way along the outline between two
+    /// points of this side cuts across the join instead of running round the other stroke; a
+    /// foreign stretch that runs straight is kept.
+    #[test]
+    fn a_way_along_the_outline_cuts_across_a_joining_stroke() {
+        let glyph = Outline {
+            contours: crate::geometry::union(&[
+                square(0.0, 0.0, 40.0, 300.0),
+                square(30.0, 130.0, 200.0, 170.0),
+            ]),
+        };
+        let samples = Samples::new(&glyph);
+        assert_eq!(samples.rings.len(), 1);
+        let nearest = |p: Point| {
+            (0..samples.pts.len())
+                .min_by(|&i, &j| {
+                    (samples.pts[i] - p)
+                        .hypot()
+                        .total_cmp(&(samples.pts[j] - p).hypot())
+                })
+                .unwrap()
+        };
+        // The bar's right edge runs upwards (counter-clockwise).
+        let (a0, mut a1) = (
+            samples.arc[nearest(Point::new(40.0, 50.0))],
+            samples.arc[nearest(Point::new(40.0, 250.0))],
+        );
+        if a1 < a0 {
+            a1 += samples.rings[0].2;
+        }
+        let on_arm = |i: usize| samples.pts[i].x > 41.0;
+        let way = samples.way(0, a0, a1, &on_arm);
+        assert!((way.length - 200.0).abs() < 4.0, "length {}", way.length);
+        for k in 0..=20 {
+            let p = way.at(&samples, k as f64 / 20.0);
+            assert!((p.x - 40.0).abs() < 1.0, "{p:?} leaves the bar's edge");
+        }
+        let walked = samples.way(0, a0, a1, &|_| false);
+        assert!(
+            (walked.length - 520.0).abs() < 4.0,
+            "length {}",
+            walked.length
+        );
+
+        // The arm's own top edge, labelled to a neighbour, is straight: no detour to cut.
+        let (b0, mut b1) = (
+            samples.arc[nearest(Point::new(190.0, 170.0))],
+            samples.arc[nearest(Point::new(60.0, 170.0))],
+        );
+        if b1 < b0 {
+            b1 += samples.rings[0].2;
+        }
+        let kept = samples.way(0, b0, b1, &|_| true);
+        assert!((kept.length - 130.0).abs() < 4.0, "length {}", kept.length);
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)

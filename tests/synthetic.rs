@@ -43,11 +43,11 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU) floors: measured mild 0.967 / 0.980, medium 0.930 /
-    // 0.974, strong 0.801 / 0.944 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
+    // (correct share, mean stroke IoU) floors: measured mild 0.978 / 0.981, medium 0.956 /
+    // 0.975, strong 0.830 / 0.946 on this sample (targets: 0.98, 0.95 / 0.90, 0.85).
     for (s, (correct, mean)) in figures
         .iter()
-        .zip([(0.955, 0.975), (0.915, 0.97), (0.785, 0.935)])
+        .zip([(0.97, 0.975), (0.945, 0.97), (0.815, 0.94)])
     {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
