@@ -224,22 +224,37 @@ impl Samples {
     }
 
     /// The way from arc length `a0` to `a1` along contour `c` (unwrapped, `a0 <= a1`), with
-    /// every detour through samples that `foreign` claims cut off by its chord.
+    /// every detour through samples that `claim` says are not this stroke's cut off by its
+    /// chord.
     ///
     /// Where another stroke joins this one, the glyph's outline leaves this stroke's edge,
     /// runs round the other stroke and comes back: walking it would wrap this stroke round the
-    /// other one. A foreign stretch counts as a detour only when it is much longer than its
-    /// chord, so an edge merely labelled to a neighbour (it runs about straight) is kept.
-    fn way(&self, c: usize, a0: f64, a1: f64, foreign: &dyn Fn(usize) -> bool) -> Way {
+    /// other one. A stretch not this stroke's counts as a detour only when it is much longer
+    /// than its chord (so an edge merely labelled to a neighbour, running about straight, is
+    /// kept) and mostly claimed by other strokes ([`DETOUR_CLAIMED`]; samples no carried
+    /// stroke fits are as often this stroke's own, where the field carried it poorly).
+    ///
+    /// Measured on the first 1500 hanzi (bench synthetic; bench decompose): with no cut,
+    /// synthetic none / mild / medium / strong correct 98.47 / 97.27 / 94.87 / 81.53 %; cutting
+    /// every detour not this stroke's 99.67 / 99.33 / 97.73 / 83.80 % but WenQuanYi's
+    /// reconstruction IoU 0.9760 → 0.9696 (strokes no longer wrapped round a neighbour the
+    /// registration lost); with the 0.7 claimed share 99.67 / 99.40 / 97.80 / 84.07 %,
+    /// WenQuanYi 0.9761, SungtiL 0.9523 → 0.9541.
+    fn way(&self, c: usize, a0: f64, a1: f64, claim: &dyn Fn(usize) -> Claim) -> Way {
         let mut pieces = Vec::new();
-        // The start of the stretch of outline not yet emitted, and where a foreign run began
-        // (the arc of the last own sample before it).
+        // The start of the stretch of outline not yet emitted; where the current run of
+        // samples not this stroke's began (the arc of the last own sample before it), with its
+        // sample count and how many of those another stroke claims.
         let mut from = a0;
-        let mut run_from: Option<f64> = None;
-        let close = |pieces: &mut Vec<Piece>, start: f64, end: f64, from: &mut f64| {
+        let mut run: Option<(f64, usize, usize)> = None;
+        let close = |pieces: &mut Vec<Piece>,
+                     (start, n, other): (f64, usize, usize),
+                     end: f64,
+                     from: &mut f64| {
             let (p, q) = (self.at(c, start), self.at(c, end));
             let chord = (q - p).hypot();
-            if end - start > 2.0 * chord + DETOUR_SLACK {
+            if end - start > 2.0 * chord + DETOUR_SLACK && other as f64 >= DETOUR_CLAIMED * n as f64
+            {
                 if start > *from {
                     pieces.push(Piece::Along(*from, start));
                 }
@@ -248,17 +263,24 @@ impl Samples {
             }
         };
         for (i, a) in self.between(c, a0, a1) {
-            match (foreign(i), run_from) {
-                (true, None) => run_from = Some((a - SAMPLE_STEP).max(a0)),
-                (false, Some(start)) => {
-                    close(&mut pieces, start, a, &mut from);
-                    run_from = None;
+            let k = claim(i);
+            match (&mut run, k) {
+                (None, Claim::Own) => {}
+                (None, _) => {
+                    run = Some(((a - SAMPLE_STEP).max(a0), 1, (k == Claim::Other) as usize))
                 }
-                _ => {}
+                (Some(r), Claim::Own) => {
+                    close(&mut pieces, *r, a, &mut from);
+                    run = None;
+                }
+                (Some(r), _) => {
+                    r.1 += 1;
+                    r.2 += (k == Claim::Other) as usize;
+                }
             }
         }
-        if let Some(start) = run_from {
-            close(&mut pieces, start, a1, &mut from);
+        if let Some(r) = run {
+            close(&mut pieces, r, a1, &mut from);
         }
         if a1 > from || pieces.is_empty() {
             pieces.push(Piece::Along(from, a1));
@@ -289,6 +311,18 @@ impl Samples {
 /// A foreign stretch of outline this much longer than twice its chord is a detour round
 /// another stroke (template units).
 const DETOUR_SLACK: f64 = 10.0;
+
+/// At least this share of a detour's samples must be claimed by another stroke (the rest by
+/// none), so that a stretch of this stroke's own outline that no carried stroke fits is kept.
+const DETOUR_CLAIMED: f64 = 0.7;
+
+/// Whose an outline sample is, seen from one stroke.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Claim {
+    Own,
+    Other,
+    Nobody,
+}
 
 /// A part of a [`Way`]: a stretch of one contour (unwrapped arc lengths), or a straight chord.
 enum Piece {
@@ -973,7 +1007,7 @@ impl Group {
 /// ends and key points) are snapped; consecutive anchors on one contour form a group, and in
 /// each group the anchors in order along the contour are kept and the points between them are
 /// spaced evenly along the outline (cutting across where the outline runs round a stroke that
-/// joins this one: samples that `foreign` gives to another stroke). A run can pass from one contour to another where the
+/// joins this one, [`Samples::way`]). A run can pass from one contour to another where the
 /// glyph's strokes join differently from the template's (an edge running past a counter, then
 /// along the outside): the points between two groups go straight from one to the other. Points
 /// before the first and after the last group continue along their contour.
@@ -985,7 +1019,7 @@ fn fit_run(
     key_points: &[u16],
     samples: &Samples,
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
-    foreign: &dyn Fn(usize) -> bool,
+    claim: &dyn Fn(usize) -> Claim,
     rings: &[&[Point]],
     out: &mut [Point],
 ) {
@@ -1098,7 +1132,7 @@ fn fit_run(
         for w in keep.windows(2) {
             let ((ka, aa), (kb, ab)) = (w[0], w[1]);
             let steps = kb - ka;
-            let way = samples.way(*contour, base + aa, base + ab, foreign);
+            let way = samples.way(*contour, base + aa, base + ab, claim);
             for j in 0..=steps {
                 out[idx[ka + j]] = way.at(samples, j as f64 / steps as f64);
             }
@@ -1132,7 +1166,7 @@ fn fit_run(
             let (contour, base) = (first.contour, first.base);
             let len = samples.rings[contour].2;
             let steps = m - kl + kf;
-            let way = samples.way(contour, base + al, base + af + len, foreign);
+            let way = samples.way(contour, base + al, base + af + len, claim);
             for j in 1..steps {
                 out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
             }
@@ -1406,7 +1440,11 @@ fn register_and_fit(
             best.map(|b| b.1)
         };
         // A sample labelled to another stroke, or to none, is not this stroke's outline.
-        let foreign = |i: usize| labels[i].is_some_and(|l| l != s as u16);
+        let claim = |i: usize| match labels[i] {
+            Some(l) if l == s as u16 => Claim::Own,
+            Some(_) => Claim::Other,
+            None => Claim::Nobody,
+        };
         // Fit every visible run. If the result crosses itself, leave out the one run whose fit
         // causes it; failing that, add runs one at a time, keeping those that stay simple.
         let runs = visible_runs(&st.visible);
@@ -1421,7 +1459,7 @@ fn register_and_fit(
                     &st.key_points,
                     &samples,
                     &snap,
-                    &foreign,
+                    &claim,
                     &rings,
                     &mut o,
                 );
@@ -1659,14 +1697,20 @@ mod tests {
         if a1 < a0 {
             a1 += samples.rings[0].2;
         }
-        let on_arm = |i: usize| samples.pts[i].x > 41.0;
+        let on_arm = |i: usize| {
+            if samples.pts[i].x > 41.0 {
+                Claim::Other
+            } else {
+                Claim::Own
+            }
+        };
         let way = samples.way(0, a0, a1, &on_arm);
         assert!((way.length - 200.0).abs() < 4.0, "length {}", way.length);
         for k in 0..=20 {
             let p = way.at(&samples, k as f64 / 20.0);
             assert!((p.x - 40.0).abs() < 1.0, "{p:?} leaves the bar's edge");
         }
-        let walked = samples.way(0, a0, a1, &|_| false);
+        let walked = samples.way(0, a0, a1, &|_| Claim::Own);
         assert!(
             (walked.length - 520.0).abs() < 4.0,
             "length {}",
@@ -1681,7 +1725,7 @@ mod tests {
         if b1 < b0 {
             b1 += samples.rings[0].2;
         }
-        let kept = samples.way(0, b0, b1, &|_| true);
+        let kept = samples.way(0, b0, b1, &|_| Claim::Other);
         assert!((kept.length - 130.0).abs() < 4.0, "length {}", kept.length);
     }
 
