@@ -929,7 +929,20 @@ fn visible_runs(visible: &[bool]) -> Vec<(Vec<usize>, bool)> {
 /// Moves each hidden run of a fitted polygon by the displacements (fitted − carried) of the
 /// visible points at its two ends, blended linearly along the run, so that the hidden part of a
 /// stroke stays attached to its visible parts.
-fn follow_hidden(carried: &[Point], fitted: &[Point], visible: &[bool]) -> Vec<Point> {
+///
+/// Each end's move is split into its part along the stroke and its part across it (the
+/// stroke's change of width there, up to [`WIDTH_CHANGE`]); a hidden point takes the blended
+/// change of width along its own normal, so that a hidden end of a stroke grows or shrinks
+/// with the stroke round its cap instead of keeping the template's. Where that would put a
+/// point outside the glyph (`inside` false: a thicker stroke's end under a thinner one), the
+/// point takes the plain blend of the two moves.
+fn follow_hidden(
+    carried: &[Point],
+    normals: &[Vec2],
+    fitted: &[Point],
+    visible: &[bool],
+    inside: &dyn Fn(Point) -> bool,
+) -> Vec<Point> {
     let n = carried.len();
     let mut out = fitted.to_vec();
     if visible.iter().all(|&v| v) || !visible.iter().any(|&v| v) {
@@ -949,15 +962,30 @@ fn follow_hidden(carried: &[Point], fitted: &[Point], visible: &[bool]) -> Vec<P
         }
         let b = (i + len) % n;
         let (da, db) = (fitted[a] - carried[a], fitted[b] - carried[b]);
+        let across = |d: Vec2, nrm: Vec2| d.dot(nrm).clamp(-WIDTH_CHANGE, WIDTH_CHANGE);
+        let (wa, wb) = (across(da, normals[a]), across(db, normals[b]));
+        let (ta, tb) = (da - normals[a] * wa, db - normals[b] * wb);
         for k in 0..len {
             let u = (k + 1) as f64 / (len + 1) as f64;
             let v = (i + k) % n;
-            out[v] = carried[v] + da * (1.0 - u) + db * u;
+            let along = carried[v] + ta * (1.0 - u) + tb * u;
+            let grown = normals[v] * (wa * (1.0 - u) + wb * u);
+            let plain = normals[a] * (wa * (1.0 - u)) + normals[b] * (wb * u);
+            out[v] = [1.0, 0.5]
+                .iter()
+                .map(|&f| along + grown * f + plain * (1.0 - f))
+                .find(|&p| inside(p - normals[v] * INSIDE_SLACK))
+                .unwrap_or(along + plain);
         }
         i += len.max(1);
     }
     out
 }
+
+/// The most a hidden point moves across its stroke with the stroke's change of width
+/// (template units; see [`follow_hidden`]).
+const WIDTH_CHANGE: f64 = 20.0;
+const INSIDE_SLACK: f64 = 5.0;
 
 /// Indices (into `v`) of a longest strictly increasing subsequence.
 fn longest_increasing(v: &[f64]) -> Vec<usize> {
@@ -1499,8 +1527,9 @@ fn register_and_fit(
             cache.push((p.to_vec(), v));
             v
         };
+        let in_glyph = |p: Point| crate::triangulate::winding(&rings, p) != 0;
         let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
-            let followed = follow_hidden(c, &p, &st.visible);
+            let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
             if ok(&followed) {
                 Some(followed)
             } else if ok(&p) {
@@ -1727,6 +1756,53 @@ mod tests {
         }
         let kept = samples.way(0, b0, b1, &|_| Claim::Other);
         assert!((kept.length - 130.0).abs() < 4.0, "length {}", kept.length);
+    }
+
+    /// A stroke drawn 10 units wider than its template has its hidden end grown with it, round
+    /// the cap; where the grown end would leave the glyph it keeps the plain blend.
+    #[test]
+    fn a_hidden_end_grows_with_its_stroke() {
+        // A vertical bar 40 wide whose top cap (y > 200) is hidden, counter-clockwise.
+        let carried: Polygon = [
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (40.0, 100.0),
+            (40.0, 200.0),
+            (30.0, 215.0),
+            (20.0, 220.0),
+            (10.0, 215.0),
+            (0.0, 200.0),
+            (0.0, 100.0),
+        ]
+        .map(|(x, y)| Point::new(x, y))
+        .to_vec();
+        let visible: Vec<bool> = (0..carried.len()).map(|v| !(4..=6).contains(&v)).collect();
+        let normals = vertex_normals(&carried);
+        // The visible sides, 10 units further out on each side.
+        let fitted: Polygon = carried
+            .iter()
+            .enumerate()
+            .map(|(v, p)| {
+                if visible[v] {
+                    Point::new(if p.x < 20.0 { p.x - 10.0 } else { p.x + 10.0 }, p.y)
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let grown = follow_hidden(&carried, &normals, &fitted, &visible, &|_| true);
+        assert!(
+            grown[5].y > 225.0,
+            "the cap's apex moves out: {:?}",
+            grown[5]
+        );
+        assert!((grown[5].x - 20.0).abs() < 1e-9);
+        let plain = follow_hidden(&carried, &normals, &fitted, &visible, &|_| false);
+        assert!((plain[5] - carried[5]).hypot() < 1.0, "{:?}", plain[5]);
+        for v in (0..carried.len()).filter(|&v| visible[v]) {
+            assert_eq!(grown[v], fitted[v]);
+            assert_eq!(plain[v], fitted[v]);
+        }
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)
