@@ -984,7 +984,7 @@ fn follow_hidden(
 
 /// The most a hidden point moves across its stroke with the stroke's change of width
 /// (template units; see [`follow_hidden`]).
-const WIDTH_CHANGE: f64 = 20.0;
+const WIDTH_CHANGE: f64 = 30.0;
 const INSIDE_SLACK: f64 = 5.0;
 
 /// Indices (into `v`) of a longest strictly increasing subsequence.
