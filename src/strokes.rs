@@ -1080,32 +1080,42 @@ fn fit_run(
     for group in groups {
         let contour = samples.contour[group[0].1];
         let len = samples.rings[contour].2;
-        let base = samples.arc[group[0].1];
-        let unwrapped: Vec<f64> = group
-            .iter()
-            .map(|a| (samples.arc[a.1] - base).rem_euclid(len))
-            .collect();
-        let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped)
-            .into_iter()
-            .map(|i| (group[i].0, unwrapped[i]))
-            .collect();
-        // Plausibility: the outline between the first and last kept anchors should be about
-        // as long as the carried run between them.
-        if let (Some(f), Some(l)) = (keep.first(), keep.last()) {
-            if l.0 > f.0 {
-                let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
-                if !(0.4..=2.5).contains(&ratio) {
-                    continue;
-                }
-            }
-        }
-        if !keep.is_empty() {
-            fitted.push(Group {
+        // The anchors kept are the longest run in order along the contour, measured from the
+        // first. If that is implausible, the run's first end snapped past a junction (onto the
+        // joining stroke's outline) may be what spoils it: the group is tried again without it.
+        //
+        // Measured on the first 1500 hanzi: never retried, WenQuanYi 0.9763, SungtiL 0.9530,
+        // synthetic mild / medium / strong 99.20 / 98.20 / 86.73 %; retried without the first
+        // end 0.9772, 0.9544, 99.00 / 97.93 / 86.53 %; also without the last end 0.9775,
+        // 0.9550, 98.67 / 97.67 / 85.87 %; from any anchor, keeping at least 70 % of the
+        // group, 0.9776, 0.9548, 98.73 / 97.60 / 85.53 %.
+        let tries = if !*closed && group[0].0 == 0 && group.len() > 1 {
+            2
+        } else {
+            1
+        };
+        let best = (0..tries).find_map(|from| {
+            let part = &group[from..];
+            let base = samples.arc[part[0].1];
+            let unwrapped: Vec<f64> = part
+                .iter()
+                .map(|a| (samples.arc[a.1] - base).rem_euclid(len))
+                .collect();
+            let keep: Vec<(usize, f64)> = longest_increasing(&unwrapped)
+                .into_iter()
+                .map(|i| (part[i].0, unwrapped[i]))
+                .collect();
+            // Plausibility: the outline between the first and last kept anchors should be
+            // about as long as the carried run between them.
+            let (f, l) = (keep[0], keep[keep.len() - 1]);
+            let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
+            (l.0 == f.0 || (0.4..=2.5).contains(&ratio)).then_some(Group {
                 contour,
                 base,
                 keep,
-            });
-        }
+            })
+        });
+        fitted.extend(best);
     }
     // A lone anchor on a contour between others is more likely a stray snap than a passage.
     if fitted.len() > 1 {

@@ -280,8 +280,6 @@ impl Trial {
     }
 }
 
-/// Makes the synthetic glyph of `template` at `strength`, decomposes it, and scores each
-/// stroke against its truth.
 /// Per stroke, the IoU of the stroke found against the true one (a stroke with no true
 /// outline counts as found).
 fn stroke_ious(found: &[Polygon], truth: &[Vec<Polygon>]) -> Vec<f64> {
@@ -298,6 +296,8 @@ fn stroke_ious(found: &[Polygon], truth: &[Vec<Polygon>]) -> Vec<f64> {
         .collect()
 }
 
+/// Makes the synthetic glyph of `template` at `strength`, decomposes it, and scores each
+/// stroke against its truth.
 pub fn trial(ch: char, template: &Template, strength: Strength, params: &DecomposeParams) -> Trial {
     let clock = std::time::Instant::now();
     let style = Style::new(ch, strength);
