@@ -930,12 +930,20 @@ fn visible_runs(visible: &[bool]) -> Vec<(Vec<usize>, bool)> {
 /// visible points at its two ends, blended linearly along the run, so that the hidden part of a
 /// stroke stays attached to its visible parts.
 ///
-/// Each end's move is split into its part along the stroke and its part across it (the
-/// stroke's change of width there, up to [`WIDTH_CHANGE`]); a hidden point takes the blended
-/// change of width along its own normal, so that a hidden end of a stroke grows or shrinks
-/// with the stroke round its cap instead of keeping the template's. Where that would put a
-/// point outside the glyph (`inside` false: a thicker stroke's end under a thinner one), the
-/// point takes the plain blend of the two moves.
+/// Where the stroke is wider than the carried template at the run's ends, each end's move is
+/// split into its part across the stroke (the growth, up to [`WIDTH_CHANGE`]) and the rest; a
+/// hidden point takes the blended growth along its own normal, so that a hidden end grows with
+/// the stroke round its cap instead of keeping the template's width there. Where that would
+/// put a point outside the glyph (by more than [`INSIDE_SLACK`]: a thick stroke's end under a
+/// thin one), the point takes half the growth, failing that the plain blend of the two moves.
+/// A thinner stroke's hidden end keeps the plain blend: shrinking it too folded meshes.
+///
+/// Measured on the first 1500 hanzi, against the plain blend (WenQuanYi 0.9761, SungtiL
+/// 0.9541; synthetic none / mild / medium / strong 99.67 / 99.40 / 97.80 / 84.07 %): growing
+/// and shrinking by up to 20 units 0.9763, 0.9532, 99.60 / 99.20 / 98.20 / 86.40 %; growing
+/// only, up to 30 (with the retried anchor groups of [`fit_run`]) 0.9775, 0.9556,
+/// 99.60 / 99.27 / 98.07 / 87.27 %. On the 76 SungtiL → FandolHei glyphs that folded with
+/// shrinking allowed, 53 still fold with growth alone, 42 with the plain blend.
 fn follow_hidden(
     carried: &[Point],
     normals: &[Vec2],
@@ -962,7 +970,7 @@ fn follow_hidden(
         }
         let b = (i + len) % n;
         let (da, db) = (fitted[a] - carried[a], fitted[b] - carried[b]);
-        let across = |d: Vec2, nrm: Vec2| d.dot(nrm).clamp(-WIDTH_CHANGE, WIDTH_CHANGE);
+        let across = |d: Vec2, nrm: Vec2| d.dot(nrm).clamp(0.0, WIDTH_CHANGE);
         let (wa, wb) = (across(da, normals[a]), across(db, normals[b]));
         let (ta, tb) = (da - normals[a] * wa, db - normals[b] * wb);
         for k in 0..len {
@@ -1769,7 +1777,8 @@ mod tests {
     }
 
     /// A stroke drawn 10 units wider than its template has its hidden end grown with it, round
-    /// the cap; where the grown end would leave the glyph it keeps the plain blend.
+    /// the cap; where the grown end would leave the glyph, or the stroke is thinner, it keeps
+    /// the plain blend.
     #[test]
     fn a_hidden_end_grows_with_its_stroke() {
         // A vertical bar 40 wide whose top cap (y > 200) is hidden, counter-clockwise.
@@ -1813,6 +1822,14 @@ mod tests {
             assert_eq!(grown[v], fitted[v]);
             assert_eq!(plain[v], fitted[v]);
         }
+        // Drawn thinner, the hidden end keeps the plain blend.
+        let thinner: Polygon = carried
+            .iter()
+            .zip(&fitted)
+            .map(|(c, f)| *c - (*f - *c) * 0.5)
+            .collect();
+        let kept = follow_hidden(&carried, &normals, &thinner, &visible, &|_| true);
+        assert!((kept[5] - carried[5]).hypot() < 1.0, "{:?}", kept[5]);
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)
