@@ -1672,6 +1672,13 @@ mod tests {
         }
     }
 
+    /// A glyph drawn as these parts: its contours are their union, as Outline makes them.
+    fn glyph_of(parts: &[Polygon]) -> Outline {
+        Outline {
+            contours: crate::geometry::union(parts),
+        }
+    }
+
     fn gaps_of(glyph: &Outline, strokes: &[Polygon]) -> Vec<Vec<Polygon>> {
         cover(&glyph.contours, strokes, true).gaps
     }
@@ -1680,13 +1687,10 @@ mod tests {
     /// its vertex count kept; a gap wider than the reach is left alone.
     #[test]
     fn a_stroke_grows_across_a_gap_to_the_stroke_it_joins() {
-        // A glyph's contours are a union (as Outline makes them).
-        let glyph = Outline {
-            contours: crate::geometry::union(&[
-                square(100.0, 0.0, 140.0, 300.0),
-                square(0.0, 130.0, 120.0, 170.0),
-            ]),
-        };
+        let glyph = glyph_of(&[
+            square(100.0, 0.0, 140.0, 300.0),
+            square(0.0, 130.0, 120.0, 170.0),
+        ]);
         let vertical = square(100.0, 0.0, 140.0, 300.0);
         let short = crate::geometry::resample_closed(&square(0.0, 130.0, 80.0, 170.0), 10.0);
         let template = template_of(&[vertical.clone(), short.clone()]);
@@ -1705,9 +1709,7 @@ mod tests {
 
         let far = crate::geometry::resample_closed(&square(0.0, 130.0, 30.0, 170.0), 10.0);
         let template = template_of(&[vertical.clone(), far.clone()]);
-        let glyph = Outline {
-            contours: crate::geometry::union(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]),
-        };
+        let glyph = glyph_of(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]);
         let mut strokes = vec![vertical.clone(), far.clone()];
         let gaps = gaps_of(&glyph, &strokes);
         assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps));
@@ -1719,12 +1721,10 @@ mod tests {
     /// foreign stretch that runs straight is kept.
     #[test]
     fn a_way_along_the_outline_cuts_across_a_joining_stroke() {
-        let glyph = Outline {
-            contours: crate::geometry::union(&[
-                square(0.0, 0.0, 40.0, 300.0),
-                square(30.0, 130.0, 200.0, 170.0),
-            ]),
-        };
+        let glyph = glyph_of(&[
+            square(0.0, 0.0, 40.0, 300.0),
+            square(30.0, 130.0, 200.0, 170.0),
+        ]);
         let samples = Samples::new(&glyph);
         assert_eq!(samples.rings.len(), 1);
         let nearest = |p: Point| {
