@@ -11,9 +11,10 @@
 //!    evenly along the real outline between them (a visible stretch may pass from one contour
 //!    to another inside the glyph, where this font's strokes join and the template's do not;
 //!    where the outline between them runs round a stroke that joins this one, the way cuts
-//!    across the join instead, see [`Samples::way`]); hidden points follow the visible ones. A stroke whose outline cannot be fitted that way is
-//!    rebuilt as its registered median swept with the glyph's own width (`sweep`), and only
-//!    failing that kept as the field carried it.
+//!    across the join instead, see [`Samples::way`]); hidden points follow the visible ones,
+//!    growing with a stroke wider than the template's ([`follow_hidden`]). A stroke whose
+//!    outline cannot be fitted that way is rebuilt as its registered median swept with the
+//!    glyph's own width (`sweep`), and only failing that kept as the field carried it.
 //!
 //! The result has one polygon per template stroke with exactly the template's vertex count, so
 //! two fonts decomposed against the same template are compatible by construction.
