@@ -978,6 +978,11 @@ fn follow_hidden(
             let u = (k + 1) as f64 / (len + 1) as f64;
             let v = (i + k) % n;
             let along = carried[v] + ta * (1.0 - u) + tb * u;
+            if wa == 0.0 && wb == 0.0 {
+                // No growth at either end: the plain blend, with no point to test.
+                out[v] = along;
+                continue;
+            }
             let grown = normals[v] * (wa * (1.0 - u) + wb * u);
             let plain = normals[a] * (wa * (1.0 - u)) + normals[b] * (wb * u);
             out[v] = [1.0, 0.5]
@@ -994,6 +999,10 @@ fn follow_hidden(
 /// The most a hidden point moves across its stroke with the stroke's change of width
 /// (template units; see [`follow_hidden`]).
 const WIDTH_CHANGE: f64 = 30.0;
+
+/// A grown hidden point may lie this far outside the glyph (template units): the glyph's
+/// outline passes through the visible ends it grows from, so the first points of a hidden run
+/// sit on it.
 const INSIDE_SLACK: f64 = 5.0;
 
 /// Indices (into `v`) of a longest strictly increasing subsequence.
@@ -1719,7 +1728,7 @@ mod tests {
 
     /// Where another stroke joins this one's side, the way along the outline between two
     /// points of this side cuts across the join instead of running round the other stroke; a
-    /// foreign stretch that runs straight is kept.
+    /// foreign stretch not much longer than its chord is kept.
     #[test]
     fn a_way_along_the_outline_cuts_across_a_joining_stroke() {
         let glyph = glyph_of(&[
@@ -1765,16 +1774,17 @@ mod tests {
             walked.length
         );
 
-        // The arm's own top edge, labelled to a neighbour, is straight: no detour to cut.
+        // Round the arm's end (60 units against a chord of 40), all of it labelled to a
+        // neighbour: too short a way round to be a detour, so it is kept, not cut.
         let (b0, mut b1) = (
+            samples.arc[nearest(Point::new(190.0, 130.0))],
             samples.arc[nearest(Point::new(190.0, 170.0))],
-            samples.arc[nearest(Point::new(60.0, 170.0))],
         );
         if b1 < b0 {
             b1 += samples.rings[0].2;
         }
         let kept = samples.way(0, b0, b1, &|_| Claim::Other);
-        assert!((kept.length - 130.0).abs() < 4.0, "length {}", kept.length);
+        assert!((kept.length - 60.0).abs() < 4.0, "length {}", kept.length);
     }
 
     /// A stroke drawn 10 units wider than its template has its hidden end grown with it, round
