@@ -1057,6 +1057,14 @@ impl Group {
 /// glyph's strokes join differently from the template's (an edge running past a counter, then
 /// along the outside): the points between two groups go straight from one to the other. Points
 /// before the first and after the last group continue along their contour.
+///
+/// A run visible all round in the template is read from its join, where the glyph joins the
+/// stroke to another; two groups that a stray snap broke apart join again. Measured on the
+/// first 1500 hanzi, against neither: synthetic none / mild / medium / strong 99.60 / 99.27 /
+/// 98.07 / 87.27 % correct → 99.67 / 99.33 / 98.07 / 87.73 %, reconstruction IoU WenQuanYi
+/// 0.9775 → 0.9780, SungtiL 0.9556 → 0.9569. Breaking groups wherever the outline between two
+/// anchors runs much longer than the carried run lowered all of them (strong 85.07 %,
+/// WenQuanYi 0.9733): mostly the stroke is longer there than the field carried it.
 #[allow(clippy::too_many_arguments)] // the stroke's carried data and the glyph's outline, apart
 fn fit_run(
     run: &(Vec<usize>, bool),
@@ -1080,11 +1088,49 @@ fn fit_run(
             }
         }
     }
-    let carried_len = |a: usize, b: usize| -> f64 {
-        (a..b)
-            .map(|k| (carried[idx[k + 1]] - carried[idx[k]]).hypot())
-            .sum()
+    let step = |v: usize, w: usize| (carried[w] - carried[v]).hypot();
+    // A stroke visible all round in the template may, in this glyph, join another stroke: its
+    // outline is then a stretch of a larger contour, and its anchors run along that stretch
+    // from wherever it starts. The closed run is read from the anchor after the one gap the
+    // outline cannot close at about the carried length (the join).
+    let rotated: Vec<usize>;
+    let idx: &[usize] = if *closed && anchors.len() >= 2 {
+        let n = anchors.len();
+        let gap = |i: usize| {
+            let (a, b) = (anchors[i], anchors[(i + 1) % n]);
+            let c = samples.contour[a.1];
+            if c != samples.contour[b.1] {
+                return f64::INFINITY;
+            }
+            let len = samples.rings[c].2;
+            let along = (samples.arc[b.1] - samples.arc[a.1]).rem_euclid(len);
+            if len - along <= GAP_SLACK {
+                return 0.0;
+            }
+            let kb = if b.0 > a.0 { b.0 } else { b.0 + m };
+            let carried: f64 = (a.0..kb).map(|k| step(idx[k % m], idx[(k + 1) % m])).sum();
+            along / carried.max(1e-9)
+        };
+        let (i, worst) = (0..n)
+            .map(|i| (i, gap(i)))
+            .max_by(|x, y| x.1.total_cmp(&y.1))
+            .expect("two anchors");
+        let start = anchors[(i + 1) % n].0;
+        if worst > MAX_STRETCH && start > 0 {
+            rotated = (0..m).map(|k| idx[(start + k) % m]).collect();
+            for a in &mut anchors {
+                a.0 = (a.0 + m - start) % m;
+            }
+            anchors.sort_by_key(|a| a.0);
+            &rotated
+        } else {
+            idx
+        }
+    } else {
+        idx
     };
+    let carried_len =
+        |a: usize, b: usize| -> f64 { (a..b).map(|k| step(idx[k], idx[k + 1])).sum() };
     // Groups: runs of consecutive anchors on one contour.
     let mut groups: Vec<&[(usize, usize)]> = Vec::new();
     let mut from = 0;
@@ -1127,7 +1173,7 @@ fn fit_run(
             // about as long as the carried run between them.
             let (f, l) = (keep[0], keep[keep.len() - 1]);
             let ratio = (l.1 - f.1) / carried_len(f.0, l.0).max(1e-9);
-            (l.0 == f.0 || (0.4..=2.5).contains(&ratio)).then_some(Group {
+            (l.0 == f.0 || (1.0 / MAX_STRETCH..=MAX_STRETCH).contains(&ratio)).then_some(Group {
                 contour,
                 base,
                 keep,
@@ -1138,6 +1184,24 @@ fn fit_run(
     // A lone anchor on a contour between others is more likely a stray snap than a passage.
     if fitted.len() > 1 {
         fitted.retain(|g| g.keep.len() >= 2);
+    }
+    // Two groups on one contour that a stray snap between them broke apart join again where
+    // the outline from the one on to the other is about as long as the carried run between.
+    let mut i = 0;
+    while i + 1 < fitted.len() {
+        let (a, b) = (&fitted[i], &fitted[i + 1]);
+        let ((ka, ua), (kb, ub)) = (a.last(), b.first());
+        let len = samples.rings[a.contour].2;
+        let on = (b.base + ub - a.base - ua).rem_euclid(len);
+        if a.contour == b.contour && on <= MAX_STRETCH * carried_len(ka, kb) + GAP_SLACK {
+            let b = fitted.remove(i + 1);
+            let shift = ua + on - ub;
+            fitted[i]
+                .keep
+                .extend(b.keep.iter().map(|&(k, u)| (k, u + shift)));
+        } else {
+            i += 1;
+        }
     }
     // A passage between contours runs inside the glyph (under a joining stroke); one that
     // would cut across a counter or outside means a group snapped where it should not: the
@@ -1216,22 +1280,27 @@ fn fit_run(
     }
     let (first, last) = (&fitted[0], &fitted[fitted.len() - 1]);
     let ((kf, af), (kl, al)) = (first.first(), last.last());
-    if *closed {
-        if fitted.len() == 1 && first.keep.len() >= 2 {
-            // A closed run on one contour spans from its last kept anchor round to its first.
-            let (contour, base) = (first.contour, first.base);
-            let len = samples.rings[contour].2;
-            let steps = m - kl + kf;
-            let way = samples.way(contour, base + al, base + af + len, claim);
-            for j in 1..steps {
-                out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
+    if *closed && (fitted.len() >= 2 || first.keep.len() >= 2) {
+        // A closed run on one contour spans from its last kept anchor round to its first,
+        // unless the outline there runs far longer than the carried stroke: then the way
+        // round is another stroke's outline (the glyph joins them there), and, as between
+        // groups, the points go straight across.
+        let steps = m - kl + kf;
+        if fitted.len() == 1 {
+            let len = samples.rings[first.contour].2;
+            let way = samples.way(first.contour, first.base + al, first.base + af + len, claim);
+            let span: f64 = (kl..kl + steps)
+                .map(|k| step(idx[k % m], idx[(k + 1) % m]))
+                .sum();
+            if way.length <= MAX_STRETCH * span.max(1e-9) {
+                for j in 1..steps {
+                    out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
+                }
+                return;
             }
-            return;
         }
-        if fitted.len() >= 2 {
-            bridge(kl, kf, out);
-            return;
-        }
+        bridge(kl, kf, out);
+        return;
     }
     // Points before the first and after the last kept anchor continue along the contour with
     // the carried spacing (monotone, so never onto one another).
@@ -1246,6 +1315,14 @@ fn fit_run(
         out[idx[k]] = samples.at(first.contour, first.base + a);
     }
 }
+
+/// The most the outline between two anchors may be longer (or, inverted, shorter) than the
+/// carried stroke between them before the anchors are taken for a bad snap.
+const MAX_STRETCH: f64 = 2.5;
+
+/// Outline allowed between two anchors beyond [`MAX_STRETCH`] times the carried run (template
+/// units), so that anchors close together are not split by a few units of outline.
+const GAP_SLACK: f64 = 30.0;
 
 /// The nearest point to `p` on the polyline `line` (at least one point).
 fn nearest_on_polyline(line: &[Point], p: Point) -> Point {
@@ -1841,6 +1918,66 @@ mod tests {
             .collect();
         let kept = follow_hidden(&carried, &normals, &thinner, &visible, &|_| true);
         assert!((kept[5] - carried[5]).hypot() < 1.0, "{:?}", kept[5]);
+    }
+
+    /// A stroke visible all round in its template whose end, in this glyph, is joined by
+    /// another stroke: its outline is a stretch of the larger contour, and the fit follows that
+    /// stretch from the join round to the join, cutting straight across the join itself.
+    #[test]
+    fn a_stroke_joined_at_its_end_is_fitted_along_its_stretch_of_outline() {
+        let bar = square(0.0, 0.0, 100.0, 40.0);
+        let glyph = glyph_of(&[bar.clone(), square(90.0, -100.0, 130.0, 140.0)]);
+        assert_eq!(glyph.contours.len(), 1);
+        let samples = Samples::new(&glyph);
+        // Carried thinner and shorter than the glyph draws it, visible all round, with a key
+        // point every third vertex, the first one on the bottom edge.
+        let carried = crate::geometry::resample_closed(&square(12.0, 6.0, 100.0, 34.0), 10.0);
+        let n = carried.len();
+        let first = (0..n)
+            .find(|&v| carried[v].x > 40.0 && carried[v].y < 10.0)
+            .unwrap();
+        let carried: Polygon = (0..n).map(|k| carried[(first + k) % n]).collect();
+        let key_points: Vec<u16> = (0..n as u16).step_by(3).collect();
+        let normals = vertex_normals(&carried);
+        let own = |i: usize| samples.pts[i].x < 89.0;
+        let snap = |p: Point, nrm: Vec2| {
+            (0..samples.pts.len())
+                .filter(|&i| own(i) && samples.normal[i].dot(nrm) > 0.3)
+                .map(|i| ((samples.pts[i] - p).hypot(), i))
+                .filter(|&(d, _)| d < SNAP_DISTANCE)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, i)| i)
+        };
+        let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
+        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
+        let mut out = carried.clone();
+        fit_run(
+            &((0..n).collect(), true),
+            &carried,
+            &normals,
+            &key_points,
+            &samples,
+            &snap,
+            &claim,
+            &rings,
+            &mut out,
+        );
+        assert!(is_simple(&out));
+        for (c, o) in carried.iter().zip(&out) {
+            if c.x < 13.0 && (12.0..28.0).contains(&c.y) {
+                assert!(
+                    o.x.abs() < 1.5,
+                    "the left end goes out to the outline: {o:?}"
+                );
+            } else if (20.0..80.0).contains(&c.x) {
+                let edge = if c.y < 20.0 { 0.0 } else { 40.0 };
+                assert!(
+                    (o.y - edge).abs() < 1.5,
+                    "a side goes out to the outline: {o:?}"
+                );
+            }
+            assert!(o.x < 101.0, "{o:?} runs round the joining stroke");
+        }
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)
