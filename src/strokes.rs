@@ -293,6 +293,14 @@ impl Samples {
         }
     }
 
+    /// The sample at or just before arc length `a` (wrapped) along contour `c`.
+    fn sample_at(&self, c: usize, a: f64) -> usize {
+        let (start, n, len) = self.rings[c];
+        let a = a.rem_euclid(len);
+        let arcs = &self.arc[start..start + n];
+        start + arcs.partition_point(|&v| v <= a).clamp(1, n) - 1
+    }
+
     /// The point at arc length `a` (wrapped) along contour `c`.
     fn at(&self, c: usize, a: f64) -> Point {
         let (start, n, len) = self.rings[c];
@@ -1056,7 +1064,9 @@ impl Group {
 /// joins this one, [`Samples::way`]). A run can pass from one contour to another where the
 /// glyph's strokes join differently from the template's (an edge running past a counter, then
 /// along the outside): the points between two groups go straight from one to the other. Points
-/// before the first and after the last group continue along their contour.
+/// before the first and after the last group (the run's tails) continue along their contour;
+/// with `stop_tails`, only until the outline becomes another stroke's, and from there keep the
+/// carried shape. Returns whether a tail was stopped.
 ///
 /// A run visible all round in the template is read from its join, where the glyph joins the
 /// stroke to another; two groups that a stray snap broke apart join again. Measured on the
@@ -1075,8 +1085,9 @@ fn fit_run(
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
     claim: &dyn Fn(usize) -> Claim,
     rings: &[&[Point]],
+    stop_tails: bool,
     out: &mut [Point],
-) {
+) -> bool {
     let (idx, closed) = run;
     let m = idx.len();
     let is_key = |v: usize| key_points.binary_search(&(v as u16)).is_ok();
@@ -1241,7 +1252,7 @@ fn fit_run(
         fitted.remove(drop);
     }
     if fitted.is_empty() {
-        return;
+        return false;
     }
     for Group {
         contour,
@@ -1296,32 +1307,48 @@ fn fit_run(
                 for j in 1..steps {
                     out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
                 }
-                return;
+                return false;
             }
         }
         bridge(kl, kf, out);
-        return;
+        return false;
     }
     // Points before the first and after the last kept anchor continue along the contour with
-    // the carried spacing (monotone, so never onto one another).
-    let mut a = al;
-    for k in kl + 1..m {
-        a += (carried[idx[k]] - carried[idx[k - 1]]).hypot();
-        out[idx[k]] = samples.at(last.contour, last.base + a);
-    }
-    let mut a = af;
-    for k in (0..kf).rev() {
-        a -= (carried[idx[k + 1]] - carried[idx[k]]).hypot();
-        out[idx[k]] = samples.at(first.contour, first.base + a);
-    }
+    // the carried spacing (monotone, so never onto one another). With `stop_tails`, a tail
+    // stops following the outline where the outline becomes another stroke's (there it turns
+    // off along the stroke this one joins): from there on its points keep the carried shape,
+    // moved as the last point placed on the outline.
+    let mut tail =
+        |ks: &mut dyn Iterator<Item = (usize, usize)>, g: &Group, mut a: f64, dir: f64| {
+            let mut shift = None;
+            for (k, prev) in ks {
+                a += dir * (carried[idx[k]] - carried[idx[prev]]).hypot();
+                let at = g.base + a;
+                if stop_tails
+                    && shift.is_none()
+                    && claim(samples.sample_at(g.contour, at)) == Claim::Other
+                {
+                    shift = Some(out[idx[prev]] - carried[idx[prev]]);
+                }
+                out[idx[k]] = match shift {
+                    Some(d) => carried[idx[k]] + d,
+                    None => samples.at(g.contour, at),
+                };
+            }
+            shift.is_some()
+        };
+    let after = tail(&mut (kl + 1..m).map(|k| (k, k - 1)), last, al, 1.0);
+    let before = tail(&mut (0..kf).rev().map(|k| (k, k + 1)), first, af, -1.0);
+    after || before
 }
 
 /// The most the outline between two anchors may be longer (or, inverted, shorter) than the
 /// carried stroke between them before the anchors are taken for a bad snap.
 const MAX_STRETCH: f64 = 2.5;
 
-/// Outline allowed between two anchors beyond [`MAX_STRETCH`] times the carried run (template
-/// units), so that anchors close together are not split by a few units of outline.
+/// Outline allowed between two anchors beyond [`MAX_STRETCH`] times the carried run, and the
+/// most one anchor may step back from the one before it without the step counting as a gap
+/// (template units): anchors snapped a few units apart are about one place.
 const GAP_SLACK: f64 = 30.0;
 
 /// The nearest point to `p` on the polyline `line` (at least one point).
@@ -1578,28 +1605,44 @@ fn register_and_fit(
             Some(_) => Claim::Other,
             None => Claim::Nobody,
         };
-        // Fit every visible run. If the result crosses itself, leave out the one run whose fit
-        // causes it; failing that, add runs one at a time, keeping those that stay simple.
+        // Fit every visible run, first with its tails stopped where the outline turns off onto
+        // another stroke, then with them walking on (see `fit_run`). If the result crosses
+        // itself, leave out the one run whose fit causes it; failing that, add runs one at a
+        // time, keeping those that stay simple.
+        //
+        // Measured on the first 1500 hanzi, against tails that always walk on: synthetic none /
+        // mild / medium / strong correct 99.67 / 99.33 / 98.07 / 87.73 % → 99.87 / 99.87 /
+        // 99.53 / 91.80 %; reconstruction IoU WenQuanYi 0.9780 → 0.9794 (p5 0.9182 → 0.9165),
+        // SungtiL 0.9569 → 0.9581. Stopped tails alone, never walking on when they cross
+        // themselves: 91.93 % strong, but WenQuanYi 0.9779 and SungtiL 0.9556 (a stroke
+        // longer than the field carried it folds back on itself).
         let runs = visible_runs(&st.visible);
-        let fitted_runs: Vec<Vec<Point>> = runs
-            .iter()
-            .map(|run| {
-                let mut o = c.clone();
-                fit_run(
-                    run,
-                    c,
-                    &normals,
-                    &st.key_points,
-                    &samples,
-                    &snap,
-                    &claim,
-                    &rings,
-                    &mut o,
-                );
-                o
-            })
-            .collect();
-        let combine = |skip: Option<usize>| -> Vec<Point> {
+        let fit_runs = |stop_tails: bool| -> (Vec<Vec<Point>>, bool) {
+            let mut stopped = false;
+            let fitted = runs
+                .iter()
+                .map(|run| {
+                    let mut o = c.clone();
+                    stopped |= fit_run(
+                        run,
+                        c,
+                        &normals,
+                        &st.key_points,
+                        &samples,
+                        &snap,
+                        &claim,
+                        &rings,
+                        stop_tails,
+                        &mut o,
+                    );
+                    o
+                })
+                .collect();
+            (fitted, stopped)
+        };
+        let (stopped_runs, any_stopped) = fit_runs(true);
+        let mut fitted_runs = Vec::new();
+        let combine = |skip: Option<usize>, fitted_runs: &[Vec<Point>]| -> Vec<Point> {
             let mut o = c.clone();
             for (r, run) in runs.iter().enumerate() {
                 if Some(r) != skip {
@@ -1644,11 +1687,20 @@ fn register_and_fit(
             }
         };
         let mut reverted = false;
-        let mut out = match settle(combine(None)) {
+        let mut out = match settle(combine(None, &stopped_runs)).or_else(|| {
+            fitted_runs = if any_stopped {
+                fit_runs(false).0
+            } else {
+                stopped_runs.clone()
+            };
+            any_stopped
+                .then(|| settle(combine(None, &fitted_runs)))
+                .flatten()
+        }) {
             Some(p) => p,
             None => {
                 reverted = true;
-                match (0..runs.len()).find_map(|r| settle(combine(Some(r)))) {
+                match (0..runs.len()).find_map(|r| settle(combine(Some(r), &fitted_runs))) {
                     Some(p) => p,
                     None => {
                         let mut o = c.clone();
@@ -1960,6 +2012,7 @@ mod tests {
             &snap,
             &claim,
             &rings,
+            true,
             &mut out,
         );
         assert!(is_simple(&out));
@@ -1978,6 +2031,72 @@ mod tests {
             }
             assert!(o.x < 101.0, "{o:?} runs round the joining stroke");
         }
+    }
+
+    /// A run whose end was not found continues along the outline past its last anchor; where
+    /// the outline there turns off along the stroke this one joins, a stopped tail goes on in
+    /// the carried shape instead of running down the other stroke's side.
+    #[test]
+    fn a_tail_stops_where_the_outline_turns_off_onto_another_stroke() {
+        let glyph = glyph_of(&[
+            square(0.0, 130.0, 100.0, 170.0),
+            square(100.0, 0.0, 140.0, 300.0),
+        ]);
+        let samples = Samples::new(&glyph);
+        // Carried 30 units longer than the glyph's bar, its far end hidden; only points left
+        // of x = 50 find the outline.
+        let carried = crate::geometry::resample_closed(&square(0.0, 130.0, 130.0, 170.0), 10.0);
+        let n = carried.len();
+        let visible: Vec<bool> = carried.iter().map(|p| p.x < 125.0).collect();
+        let runs = visible_runs(&visible);
+        assert_eq!(runs.len(), 1);
+        let normals = vertex_normals(&carried);
+        let own = |i: usize| {
+            let p = samples.pts[i];
+            p.x < 99.5 && (129.0..=171.0).contains(&p.y)
+        };
+        let snap = |p: Point, nrm: Vec2| {
+            (p.x < 50.0).then_some(())?;
+            (0..samples.pts.len())
+                .filter(|&i| own(i) && samples.normal[i].dot(nrm) > 0.3)
+                .map(|i| ((samples.pts[i] - p).hypot(), i))
+                .filter(|&(d, _)| d < SNAP_DISTANCE)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, i)| i)
+        };
+        let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
+        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
+        let key_points: Vec<u16> = (0..n as u16).step_by(2).collect();
+        let fit = |stop_tails: bool| {
+            let mut out = carried.clone();
+            let stopped = fit_run(
+                &runs[0],
+                &carried,
+                &normals,
+                &key_points,
+                &samples,
+                &snap,
+                &claim,
+                &rings,
+                stop_tails,
+                &mut out,
+            );
+            (out, stopped)
+        };
+        let (stopped, did_stop) = fit(true);
+        assert!(did_stop);
+        for (v, p) in stopped.iter().enumerate() {
+            assert!(
+                (129.0..=171.0).contains(&p.y),
+                "vertex {v} at {p:?} leaves the bar"
+            );
+        }
+        let (walked, did_stop) = fit(false);
+        assert!(!did_stop);
+        assert!(
+            walked.iter().any(|p| p.y < 115.0),
+            "a walking tail runs down the vertical's side"
+        );
     }
 
     /// A square stroke whose corners were cut (a round template cap fitted to a square end)

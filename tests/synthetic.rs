@@ -1,8 +1,7 @@
 //! The correspondence on known answers: synthetic styles of a few hundred characters at three
-//! strengths, whose true strokes are known, decomposed by the normal pipeline. Mild and medium
-//! are held to their targets; strong, whose target is not reached, to a floor under what the
-//! pipeline measures now. A regression in stroke cutting fails here even where reconstruction
-//! IoU would not notice.
+//! strengths, whose true strokes are known, decomposed by the normal pipeline, each held to its
+//! target share of characters with every stroke found. A regression in stroke cutting fails
+//! here even where reconstruction IoU would not notice.
 
 use rayon::prelude::*;
 use zimorph::strokes::DecomposeParams;
@@ -43,12 +42,12 @@ fn synthetic_styles_are_cut_into_their_true_strokes() {
         );
         figures.push(s);
     }
-    // (correct share, mean stroke IoU): mild and medium at the targets (measured 0.993 /
-    // 0.981 and 0.959 / 0.977 on this sample); strong at a floor under its measured 0.838 /
-    // 0.951, since its target of 0.85 is not reached.
+    // (correct share, mean stroke IoU): the targets for the share, and for the mean a floor
+    // under what this sample measures (mild 1.000 / 0.982, medium 0.978 / 0.979, strong
+    // 0.915 / 0.961).
     for (s, (correct, mean)) in figures
         .iter()
-        .zip([(0.98, 0.975), (0.95, 0.97), (0.825, 0.94)])
+        .zip([(0.98, 0.975), (0.95, 0.97), (0.85, 0.95)])
     {
         assert!(
             s.correct >= correct && s.mean_stroke_iou >= mean,
