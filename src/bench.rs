@@ -561,15 +561,28 @@ pub fn synthetic_drawing(chars: &str, strength: &str, output: &Path) -> Result<S
         })?;
     let templates = Templates::embedded()?;
     crate::atomic::check_output(output, &[])?;
-    let (results, ious): (Vec<_>, Vec<_>) = crate::synthetic::drawings(templates, chars, strength)
-        .into_iter()
-        .unzip();
+    let (results, scores): (Vec<_>, Vec<_>) =
+        crate::synthetic::drawings(templates, chars, strength)
+            .into_iter()
+            .map(|d| (d.result, (d.stroke_iou, d.truth)))
+            .unzip();
+    // Over each glyph, the true outline of every stroke found wrong.
+    let truths: Vec<Vec<Polygon>> = scores
+        .iter()
+        .map(|(ious, truth)| {
+            ious.iter()
+                .zip(truth)
+                .filter(|(&v, _)| v < CORRECT_IOU)
+                .flat_map(|(_, t)| t.iter().cloned())
+                .collect()
+        })
+        .collect();
     crate::atomic::write_atomic(
         output,
-        crate::draw::decomposition_sheet(&results).as_bytes(),
+        crate::draw::decomposition_sheet(&results, &truths).as_bytes(),
     )?;
     let mut out = String::new();
-    for (r, ious) in results.iter().zip(&ious) {
+    for (r, (ious, _)) in results.iter().zip(&scores) {
         let wrong: Vec<String> = ious
             .iter()
             .enumerate()

@@ -141,8 +141,13 @@ pub fn template_sheet(templates: &Templates, chars: &str) -> Result<String> {
 
 /// A sheet showing how glyphs were cut: per character the glyph with its strokes in colour, its
 /// skeleton (thin black), the registered medians (dashed), the outline samples coloured by the
-/// stroke they were given to (grey: none), and the template beside it.
-pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String {
+/// stroke they were given to (grey: none), and the template beside it. `truths[row]`, where
+/// given, are outlines drawn over the glyph in thick dashed black: the true strokes of a
+/// synthetic style where the stroke found is wrong.
+pub fn decomposition_sheet(
+    results: &[crate::decompose::GlyphResult],
+    truths: &[Vec<crate::geometry::Polygon>],
+) -> String {
     let rows = results.len().max(1);
     let (w, h) = (2.0 * CELL, rows as f64 * CELL + 24.0);
     let mut svg = format!(
@@ -202,6 +207,13 @@ pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String 
                         poly_points(m, ox, oy)
                     );
                 }
+                for t in truths.get(row).into_iter().flatten() {
+                    let _ = writeln!(
+                        svg,
+                        r#"<polygon points="{}" fill="none" stroke="black" stroke-width="1.6" stroke-dasharray="4,2"/>"#,
+                        poly_points(t, ox, oy)
+                    );
+                }
                 let kinds: Vec<&str> = dec.warnings.iter().map(|w| w.kind()).collect();
                 let _ = writeln!(
                     svg,
@@ -229,8 +241,13 @@ pub fn decomposition_sheet(results: &[crate::decompose::GlyphResult]) -> String 
     }
     let _ = writeln!(
         svg,
-        r#"<text x="4" y="{:.0}" font-size="12" font-family="sans-serif">left: glyph (grey), strokes found, skeleton, registered medians (dashed), outline samples by stroke · right: template</text>"#,
-        h - 8.0
+        r#"<text x="4" y="{:.0}" font-size="12" font-family="sans-serif">left: glyph (grey), strokes found, skeleton, registered medians (dashed), outline samples by stroke{} · right: template</text>"#,
+        h - 8.0,
+        if truths.is_empty() {
+            ""
+        } else {
+            ", true outline of a stroke found wrong (thick dashed)"
+        }
     );
     svg.push_str("</svg>\n");
     svg

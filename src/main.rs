@@ -579,7 +579,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
             }
             zimorph::atomic::write_atomic(
                 &output,
-                zimorph::draw::decomposition_sheet(&results).as_bytes(),
+                zimorph::draw::decomposition_sheet(&results, &[]).as_bytes(),
             )?;
         }
         Command::Compare {

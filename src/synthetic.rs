@@ -346,6 +346,50 @@ pub fn summarise(strength: Strength, trials: &[Trial]) -> Summary {
     }
 }
 
+/// One synthetic glyph decomposed, for [`crate::draw::decomposition_sheet`].
+pub struct Drawing {
+    pub result: crate::decompose::GlyphResult,
+    /// Each found stroke's IoU against its true stroke (empty when the glyph could not be
+    /// decomposed).
+    pub stroke_iou: Vec<f64>,
+    /// The true strokes, each the polygons of one template stroke in this style.
+    pub truth: Vec<Vec<Polygon>>,
+}
+
+/// The synthetic glyphs of `chars` at `strength` with their decompositions.
+pub fn drawings(
+    templates: &crate::template::Templates,
+    chars: &str,
+    strength: Strength,
+) -> Vec<Drawing> {
+    chars
+        .chars()
+        .filter_map(|ch| templates.get(ch).map(|t| (ch, t)))
+        .map(|(ch, template)| {
+            let truth = Style::new(ch, strength).strokes(&template);
+            let outline = Outline::from_path(&glyph(&truth), Affine::IDENTITY);
+            let result = decompose(&template, &outline, &DecomposeParams::default())
+                .map_err(|e| e.to_string());
+            let stroke_iou = result
+                .as_ref()
+                .map(|d| stroke_ious(&d.strokes, &truth))
+                .unwrap_or_default();
+            let result = crate::decompose::GlyphResult {
+                ch,
+                template: Some(template),
+                outline: Some(outline),
+                result,
+                read_time: 0.0,
+            };
+            Drawing {
+                result,
+                stroke_iou,
+                truth,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -381,36 +425,4 @@ mod tests {
         assert!((kurbo::Shape::area(&g).abs() - 10000.0).abs() < 1e-6);
         assert!((iou(&[sq.clone()], &[sq]) - 1.0).abs() < 1e-9);
     }
-}
-
-/// The synthetic glyphs of `chars` at `strength` with their decompositions (for
-/// [`crate::draw::decomposition_sheet`]) and each found stroke's IoU against its true stroke
-/// (empty when the glyph could not be decomposed).
-pub fn drawings(
-    templates: &crate::template::Templates,
-    chars: &str,
-    strength: Strength,
-) -> Vec<(crate::decompose::GlyphResult, Vec<f64>)> {
-    chars
-        .chars()
-        .filter_map(|ch| templates.get(ch).map(|t| (ch, t)))
-        .map(|(ch, template)| {
-            let truth = Style::new(ch, strength).strokes(&template);
-            let outline = Outline::from_path(&glyph(&truth), Affine::IDENTITY);
-            let result = decompose(&template, &outline, &DecomposeParams::default())
-                .map_err(|e| e.to_string());
-            let ious = result
-                .as_ref()
-                .map(|d| stroke_ious(&d.strokes, &truth))
-                .unwrap_or_default();
-            let r = crate::decompose::GlyphResult {
-                ch,
-                template: Some(template),
-                outline: Some(outline),
-                result,
-                read_time: 0.0,
-            };
-            (r, ious)
-        })
-        .collect()
 }
