@@ -120,13 +120,19 @@ pub struct DecomposeParams {
 
 impl Default for DecomposeParams {
     fn default() -> Self {
+        // Both stop when the objective changes by less than 1e-4 of itself. Measured on the
+        // first 1500 hanzi against 1e-5: CPD CPU time −22 %, decomposition wall −8 %;
+        // reconstruction IoU WenQuanYi 0.9794 → 0.9791 (p5 0.9165 → 0.9186), SungtiL 0.9581 →
+        // 0.9579, FandolHei 0.9782 → 0.9785, KaitiM 0.9913 (unchanged; strokes against the
+        // template 0.9789 → 0.9791); synthetic medium / strong 99.53 / 91.80 → 99.47 / 92.07 %.
+        let tolerance = 1e-4;
         let (affine, nonrigid) = (
             // Placement has aligned the ink boxes: start at a misalignment of ~0.3 (about 75
             // template units), not at the spread of the whole character.
             CpdParams {
                 w: 0.1,
                 max_iterations: 50,
-                tolerance: 1e-5,
+                tolerance,
                 sigma2: Some(0.09),
                 ridge: 0.01,
                 ..CpdParams::default()
@@ -136,7 +142,7 @@ impl Default for DecomposeParams {
                 beta: 1.0,
                 lambda: 2.0,
                 max_iterations: 60,
-                tolerance: 1e-5,
+                tolerance,
                 rank: 40,
                 sigma2: Some(0.03),
                 ridge: 0.0,
