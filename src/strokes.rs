@@ -1824,6 +1824,48 @@ mod tests {
         }
     }
 
+    /// Fits one run of `carried` onto `glyph` with the fit's own steps: the outline samples at
+    /// points `own` accepts are this stroke's (all others another's), and a carried point snaps
+    /// (to the nearest own sample whose normal agrees, within the snap distance) only where
+    /// `snaps` accepts it. Returns the fitted polygon and whether a tail was stopped.
+    fn fit_on(
+        glyph: &Outline,
+        carried: &Polygon,
+        run: &(Vec<usize>, bool),
+        key_points: &[u16],
+        own: &dyn Fn(Point) -> bool,
+        snaps: &dyn Fn(Point) -> bool,
+        stop_tails: bool,
+    ) -> (Polygon, bool) {
+        let samples = Samples::new(glyph);
+        let own = |i: usize| own(samples.pts[i]);
+        let snap = |p: Point, nrm: Vec2| {
+            snaps(p).then_some(())?;
+            (0..samples.pts.len())
+                .filter(|&i| own(i) && samples.normal[i].dot(nrm) > 0.3)
+                .map(|i| ((samples.pts[i] - p).hypot(), i))
+                .filter(|&(d, _)| d < SNAP_DISTANCE)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, i)| i)
+        };
+        let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
+        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
+        let mut out = carried.clone();
+        let stopped = fit_run(
+            run,
+            carried,
+            &vertex_normals(carried),
+            key_points,
+            &samples,
+            &snap,
+            &claim,
+            &rings,
+            stop_tails,
+            &mut out,
+        );
+        (out, stopped)
+    }
+
     fn gaps_of(glyph: &Outline, strokes: &[Polygon]) -> Vec<Vec<Polygon>> {
         cover(&glyph.contours, strokes, true).gaps
     }
@@ -1986,7 +2028,6 @@ mod tests {
         let bar = square(0.0, 0.0, 100.0, 40.0);
         let glyph = glyph_of(&[bar.clone(), square(90.0, -100.0, 130.0, 140.0)]);
         assert_eq!(glyph.contours.len(), 1);
-        let samples = Samples::new(&glyph);
         // Carried thinner and shorter than the glyph draws it, visible all round, with a key
         // point every third vertex, the first one on the bottom edge.
         let carried = crate::geometry::resample_closed(&square(12.0, 6.0, 100.0, 34.0), 10.0);
@@ -1996,30 +2037,14 @@ mod tests {
             .unwrap();
         let carried: Polygon = (0..n).map(|k| carried[(first + k) % n]).collect();
         let key_points: Vec<u16> = (0..n as u16).step_by(3).collect();
-        let normals = vertex_normals(&carried);
-        let own = |i: usize| samples.pts[i].x < 89.0;
-        let snap = |p: Point, nrm: Vec2| {
-            (0..samples.pts.len())
-                .filter(|&i| own(i) && samples.normal[i].dot(nrm) > 0.3)
-                .map(|i| ((samples.pts[i] - p).hypot(), i))
-                .filter(|&(d, _)| d < SNAP_DISTANCE)
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|(_, i)| i)
-        };
-        let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
-        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
-        let mut out = carried.clone();
-        fit_run(
-            &((0..n).collect(), true),
+        let (out, _) = fit_on(
+            &glyph,
             &carried,
-            &normals,
+            &((0..n).collect(), true),
             &key_points,
-            &samples,
-            &snap,
-            &claim,
-            &rings,
+            &|p| p.x < 89.0,
+            &|_| true,
             true,
-            &mut out,
         );
         assert!(is_simple(&out));
         for (c, o) in carried.iter().zip(&out) {
@@ -2048,7 +2073,6 @@ mod tests {
             square(0.0, 130.0, 100.0, 170.0),
             square(100.0, 0.0, 140.0, 300.0),
         ]);
-        let samples = Samples::new(&glyph);
         // Carried 30 units longer than the glyph's bar, its far end hidden; only points left
         // of x = 50 find the outline.
         let carried = crate::geometry::resample_closed(&square(0.0, 130.0, 130.0, 170.0), 10.0);
@@ -2056,38 +2080,17 @@ mod tests {
         let visible: Vec<bool> = carried.iter().map(|p| p.x < 125.0).collect();
         let runs = visible_runs(&visible);
         assert_eq!(runs.len(), 1);
-        let normals = vertex_normals(&carried);
-        let own = |i: usize| {
-            let p = samples.pts[i];
-            p.x < 99.5 && (129.0..=171.0).contains(&p.y)
-        };
-        let snap = |p: Point, nrm: Vec2| {
-            (p.x < 50.0).then_some(())?;
-            (0..samples.pts.len())
-                .filter(|&i| own(i) && samples.normal[i].dot(nrm) > 0.3)
-                .map(|i| ((samples.pts[i] - p).hypot(), i))
-                .filter(|&(d, _)| d < SNAP_DISTANCE)
-                .min_by(|a, b| a.0.total_cmp(&b.0))
-                .map(|(_, i)| i)
-        };
-        let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
-        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
         let key_points: Vec<u16> = (0..n as u16).step_by(2).collect();
         let fit = |stop_tails: bool| {
-            let mut out = carried.clone();
-            let stopped = fit_run(
-                &runs[0],
+            fit_on(
+                &glyph,
                 &carried,
-                &normals,
+                &runs[0],
                 &key_points,
-                &samples,
-                &snap,
-                &claim,
-                &rings,
+                &|p| p.x < 99.5 && (129.0..=171.0).contains(&p.y),
+                &|p| p.x < 50.0,
                 stop_tails,
-                &mut out,
-            );
-            (out, stopped)
+            )
         };
         let (stopped, did_stop) = fit(true);
         assert!(did_stop);
