@@ -312,7 +312,7 @@ impl Samples {
         let (start, n, len) = self.rings[c];
         let a = a.rem_euclid(len);
         let arcs = &self.arc[start..start + n];
-        let i = arcs.partition_point(|&v| v <= a).clamp(1, n) - 1;
+        let i = self.sample_at(c, a) - start;
         let next_arc = if i + 1 < n { arcs[i + 1] } else { len };
         let f = if next_arc > arcs[i] {
             (a - arcs[i]) / (next_arc - arcs[i])
@@ -1106,6 +1106,13 @@ fn fit_run(
         }
     }
     let step = |v: usize, w: usize| (carried[w] - carried[v]).hypot();
+    // The carried length of `steps` edges of the run read in order `idx`, from position `from`
+    // (cyclic).
+    let along_run = |idx: &[usize], from: usize, steps: usize| -> f64 {
+        (from..from + steps)
+            .map(|k| step(idx[k % m], idx[(k + 1) % m]))
+            .sum()
+    };
     // A stroke visible all round in the template may, in this glyph, join another stroke: its
     // outline is then a stretch of a larger contour, and its anchors run along that stretch
     // from wherever it starts. The closed run is read from the anchor after the one gap the
@@ -1124,9 +1131,7 @@ fn fit_run(
             if len - along <= GAP_SLACK {
                 return 0.0;
             }
-            let kb = if b.0 > a.0 { b.0 } else { b.0 + m };
-            let carried: f64 = (a.0..kb).map(|k| step(idx[k % m], idx[(k + 1) % m])).sum();
-            along / carried.max(1e-9)
+            along / along_run(idx, a.0, (b.0 + m - a.0) % m).max(1e-9)
         };
         let (i, worst) = (0..n)
             .map(|i| (i, gap(i)))
@@ -1146,8 +1151,7 @@ fn fit_run(
     } else {
         idx
     };
-    let carried_len =
-        |a: usize, b: usize| -> f64 { (a..b).map(|k| step(idx[k], idx[k + 1])).sum() };
+    let carried_len = |a: usize, b: usize| along_run(idx, a, b - a);
     // Groups: runs of consecutive anchors on one contour.
     let mut groups: Vec<&[(usize, usize)]> = Vec::new();
     let mut from = 0;
@@ -1208,8 +1212,7 @@ fn fit_run(
     while i + 1 < fitted.len() {
         let (a, b) = (&fitted[i], &fitted[i + 1]);
         let ((ka, ua), (kb, ub)) = (a.last(), b.first());
-        let len = samples.rings[a.contour].2;
-        let on = (b.base + ub - a.base - ua).rem_euclid(len);
+        let on = (b.base + ub - a.base - ua).rem_euclid(samples.rings[a.contour].2);
         if a.contour == b.contour && on <= MAX_STRETCH * carried_len(ka, kb) + GAP_SLACK {
             let b = fitted.remove(i + 1);
             let shift = ua + on - ub;
@@ -1306,10 +1309,7 @@ fn fit_run(
         if fitted.len() == 1 {
             let len = samples.rings[first.contour].2;
             let way = samples.way(first.contour, first.base + al, first.base + af + len, claim);
-            let span: f64 = (kl..kl + steps)
-                .map(|k| step(idx[k % m], idx[(k + 1) % m]))
-                .sum();
-            if way.length <= MAX_STRETCH * span.max(1e-9) {
+            if way.length <= MAX_STRETCH * along_run(idx, kl, steps).max(1e-9) {
                 for j in 1..steps {
                     out[idx[(kl + j) % m]] = way.at(samples, j as f64 / steps as f64);
                 }
@@ -1328,7 +1328,7 @@ fn fit_run(
         |ks: &mut dyn Iterator<Item = (usize, usize)>, g: &Group, mut a: f64, dir: f64| {
             let mut shift = None;
             for (k, prev) in ks {
-                a += dir * (carried[idx[k]] - carried[idx[prev]]).hypot();
+                a += dir * step(idx[prev], idx[k]);
                 let at = g.base + a;
                 if stop_tails
                     && shift.is_none()
@@ -1647,7 +1647,6 @@ fn register_and_fit(
             (fitted, stopped)
         };
         let (stopped_runs, any_stopped) = fit_runs(true);
-        let mut fitted_runs = Vec::new();
         let combine = |skip: Option<usize>, fitted_runs: &[Vec<Point>]| -> Vec<Point> {
             let mut o = c.clone();
             for (r, run) in runs.iter().enumerate() {
@@ -1693,20 +1692,21 @@ fn register_and_fit(
             }
         };
         let mut reverted = false;
-        let mut out = match settle(combine(None, &stopped_runs)).or_else(|| {
-            fitted_runs = if any_stopped {
-                fit_runs(false).0
-            } else {
-                stopped_runs.clone()
-            };
-            any_stopped
-                .then(|| settle(combine(None, &fitted_runs)))
+        let first = settle(combine(None, &stopped_runs));
+        // The walking tails, only where a stopped one made the fit fail; the runs are the same
+        // where no tail stopped.
+        let walked_runs = (first.is_none() && any_stopped).then(|| fit_runs(false).0);
+        let fitted_runs: &[Vec<Point>] = walked_runs.as_deref().unwrap_or(&stopped_runs);
+        let mut out = match first.or_else(|| {
+            walked_runs
+                .is_some()
+                .then(|| settle(combine(None, fitted_runs)))
                 .flatten()
         }) {
             Some(p) => p,
             None => {
                 reverted = true;
-                match (0..runs.len()).find_map(|r| settle(combine(Some(r), &fitted_runs))) {
+                match (0..runs.len()).find_map(|r| settle(combine(Some(r), fitted_runs))) {
                     Some(p) => p,
                     None => {
                         let mut o = c.clone();
