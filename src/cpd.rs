@@ -11,11 +11,12 @@
 //! Both sets are normalised together (zero mean, unit variance of X), so β and λ mean the same
 //! for any font size; results are mapped back. Two speed-ups keep a glyph to milliseconds:
 //! responsibilities below exp(−15) are not computed (most pairs, once σ shrinks), and the
-//! non-rigid solve uses the kernel's leading eigenvectors (G ≈ QΛQᵀ, the paper's §5 low-rank
-//! approximation) with the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
+//! non-rigid solve uses a low-rank kernel (the paper's §5 low-rank approximation, here a pivoted
+//! Cholesky factor G ≈ LLᵀ rather than the leading eigenvectors, which cost O(M³) to find) with
+//! the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
 
 use kurbo::{Point, Vec2};
-use nalgebra::{DMatrix, Matrix2, SymmetricEigen};
+use nalgebra::{DMatrix, Matrix2};
 
 /// Registration parameters (the Matlab defaults are β = 2, λ = 3, w = 0.1, tol = 1e-5).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,7 +30,7 @@ pub struct CpdParams {
     pub max_iterations: usize,
     /// Stop when the relative change of the objective falls below this.
     pub tolerance: f64,
-    /// Eigenvectors kept for the low-rank kernel (non-rigid); at most M.
+    /// Largest rank of the low-rank kernel (non-rigid); at most M.
     pub rank: usize,
     /// Affine only: weight of a ridge that pulls B towards the identity, relative to the spread
     /// of Y (0 is the paper's plain least squares).
@@ -387,6 +388,43 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) ->
     }
 }
 
+/// A low-rank factor L (M×r, r ≤ `rank`) with G ≈ LLᵀ, for a symmetric positive
+/// semi-definite G: Cholesky with the largest remaining diagonal as pivot, stopped at `rank`
+/// columns or once the remaining diagonal sums to less than 1e-10 of G's trace. The Gaussian
+/// kernel's spectrum falls off quickly, so a few dozen columns carry it; this costs O(M·r²)
+/// where an eigendecomposition costs O(M³).
+fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
+    let m = g.nrows();
+    let mut diag: Vec<f64> = (0..m).map(|i| g[(i, i)]).collect();
+    let stop = 1e-10 * diag.iter().sum::<f64>();
+    let mut l = DMatrix::<f64>::zeros(m, rank.min(m));
+    let mut r = 0;
+    while r < l.ncols() {
+        let (p, &dp) = diag
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            .expect("m ≥ 1");
+        if diag.iter().sum::<f64>() <= stop || dp <= 0.0 {
+            break;
+        }
+        let root = dp.sqrt();
+        for i in 0..m {
+            let mut v = g[(i, p)];
+            for j in 0..r {
+                v -= l[(i, j)] * l[(p, j)];
+            }
+            l[(i, r)] = v / root;
+        }
+        for (i, d) in diag.iter_mut().enumerate() {
+            *d -= l[(i, r)] * l[(i, r)];
+        }
+        diag[p] = 0.0;
+        r += 1;
+    }
+    l.columns(0, r.max(1)).into_owned()
+}
+
 fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
     let mut s = 0.0;
     for a in x {
@@ -469,23 +507,16 @@ pub fn nonrigid(
     let (c, s, xs, ys) = normalise(x, y);
     let kb = -0.5 / (params.beta * params.beta);
     let g = DMatrix::from_fn(m, m, |i, j| (kb * (ys[i] - ys[j]).hypot2()).exp());
-    // Low-rank kernel: leading eigenpairs.
-    let eig = SymmetricEigen::new(g.clone());
-    let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
-    let k = params.rank.clamp(1, m);
-    let q = DMatrix::from_fn(m, k, |i, j| eig.eigenvectors[(i, order[j])]);
-    let lam: Vec<f64> = order[..k]
-        .iter()
-        .map(|&j| eig.eigenvalues[j].max(1e-12))
-        .collect();
+    // Low-rank kernel G ≈ LLᵀ (pivoted Cholesky, rank ≤ k).
+    let l = pivoted_cholesky(&g, params.rank.clamp(1, m));
+    let k = l.ncols();
 
     let mut ty = ys.clone();
     let mut w = DMatrix::<f64>::zeros(m, 2);
     let stats = em(&xs, ys.clone(), params, s, |post, sigma2| {
         // M-step (non-rigid, paper Fig. 4): (G + s·D⁻¹)W = R with D = d(P1), s = λσ²,
-        // R = d(P1)⁻¹PX − Y. Multiplied through by D, (D·G + s)W = PX − D·Y; with G ≈ QΛQᵀ and
-        // Woodbury, W = (1/s)[R' − D·Q(Λ⁻¹·s + QᵀD Q)⁻¹QᵀR'], R' = PX − D·Y.
+        // R = d(P1)⁻¹PX − Y. Multiplied through by D, (D·G + s)W = PX − D·Y; with G ≈ LLᵀ and
+        // Woodbury, W = (1/s)[R' − D·L(s + LᵀD L)⁻¹LᵀR'], R' = PX − D·Y.
         let sl = params.lambda * sigma2;
         let pxs = &post.px;
         let r = DMatrix::from_fn(m, 2, |i, c| {
@@ -496,20 +527,15 @@ pub fn nonrigid(
                 d.y
             }
         });
-        let dq = DMatrix::from_fn(m, k, |i, j| q[(i, j)] * post.p1[i]);
-        let mut inner = q.transpose() * &dq;
+        let dl = DMatrix::from_fn(m, k, |i, j| l[(i, j)] * post.p1[i]);
+        let mut inner = l.transpose() * &dl;
         for j in 0..k {
-            inner[(j, j)] += sl / lam[j];
+            inner[(j, j)] += sl;
         }
-        let z = inner.cholesky()?.solve(&(q.transpose() * &r));
-        w = (r - dq * z) / sl;
+        let z = inner.cholesky()?.solve(&(l.transpose() * &r));
+        w = (r - dl * z) / sl;
         // T = Y + G·W with the low-rank G.
-        let mut qtw = q.transpose() * &w;
-        for j in 0..k {
-            qtw[(j, 0)] *= lam[j];
-            qtw[(j, 1)] *= lam[j];
-        }
-        let gw = &q * qtw;
+        let gw = &l * (l.transpose() * &w);
         let moved: Vec<Vec2> = (0..m)
             .map(|i| ys[i] + Vec2::new(gw[(i, 0)], gw[(i, 1)]))
             .collect();
@@ -575,6 +601,23 @@ mod tests {
             let a = fine_exp(x);
             assert!(((a - b) / b).abs() < 1e-13, "fine exp({x}): {a} vs {b}");
         }
+    }
+
+    #[test]
+    fn pivoted_cholesky_carries_the_kernel() {
+        // A rank-3 matrix is reproduced exactly, with three columns.
+        let a = DMatrix::from_fn(12, 3, |i, j| ((i * 7 + j * 3) % 5) as f64 - 1.5);
+        let low = &a * a.transpose();
+        let l = pivoted_cholesky(&low, 10);
+        assert_eq!(l.ncols(), 3);
+        assert!((&l * l.transpose() - &low).norm() < 1e-9 * low.norm());
+        // A Gaussian kernel on a spread of points: rank 40 leaves a tiny remainder.
+        let y: Vec<Point> = grid(10).iter().map(|p| (p.to_vec2() / 160.0).to_point()).collect();
+        let g = DMatrix::from_fn(100, 100, |i, j| (-0.5 * (y[i] - y[j]).hypot2()).exp());
+        let l = pivoted_cholesky(&g, 40);
+        assert_eq!(l.ncols(), 40);
+        let err = (&l * l.transpose() - &g).norm() / g.norm();
+        assert!(err < 1e-6, "relative error {err}");
     }
 
     #[test]
