@@ -612,7 +612,10 @@ mod tests {
         assert_eq!(l.ncols(), 3);
         assert!((&l * l.transpose() - &low).norm() < 1e-9 * low.norm());
         // A Gaussian kernel on a spread of points: rank 40 leaves a tiny remainder.
-        let y: Vec<Point> = grid(10).iter().map(|p| (p.to_vec2() / 160.0).to_point()).collect();
+        let y: Vec<Point> = grid(10)
+            .iter()
+            .map(|p| (p.to_vec2() / 160.0).to_point())
+            .collect();
         let g = DMatrix::from_fn(100, 100, |i, j| (-0.5 * (y[i] - y[j]).hypot2()).exp());
         let l = pivoted_cholesky(&g, 40);
         assert_eq!(l.ncols(), 40);

@@ -35,6 +35,8 @@ const MAX_SKELETON_POINTS: usize = 220;
 const MAX_MEDIAN_POINTS: usize = 110;
 /// A visible point is snapped only to outline within this distance (template units).
 const SNAP_DISTANCE: f64 = 40.0;
+/// The radius searched first when labelling an outline sample (see `register_and_fit`).
+const NEAR_LABEL: f64 = 12.0;
 
 /// A fitted stroke with more than this share of its area outside the glyph is not used as it
 /// is (see [`outside_share`]).
@@ -1548,25 +1550,33 @@ fn register_and_fit(
     let samples = Samples::new(outline);
     let edges = EdgeGrid::new(&carried, 32.0);
     let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
+    let mut label = |p: Point, nrm: Vec2, radius: f64| -> Option<(f64, u16)> {
+        edges.nearest_per_stroke(&carried, p, radius, &mut nearest);
+        let mut best: Option<(f64, u16)> = None;
+        for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
+            let d = d2.sqrt();
+            let agree = nrm.dot(n2);
+            if agree < 0.3 || d > SNAP_DISTANCE {
+                continue;
+            }
+            let cost = d + 10.0 * (1.0 - agree);
+            if best.is_none_or(|(c, _)| cost < c) {
+                best = Some((cost, s as u16));
+            }
+        }
+        best
+    };
+    // A stroke's cost is at least its distance, so a best cost within a small radius cannot be
+    // beaten by a stroke farther off: the full radius is searched only when it is not found near.
     let labels: Vec<Option<u16>> = samples
         .pts
         .iter()
         .zip(&samples.normal)
         .map(|(p, nrm)| {
-            edges.nearest_per_stroke(&carried, *p, SNAP_DISTANCE, &mut nearest);
-            let mut best: Option<(f64, u16)> = None;
-            for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
-                let d = d2.sqrt();
-                let agree = nrm.dot(n2);
-                if agree < 0.3 || d > SNAP_DISTANCE {
-                    continue;
-                }
-                let cost = d + 10.0 * (1.0 - agree);
-                if best.is_none_or(|(c, _)| cost < c) {
-                    best = Some((cost, s as u16));
-                }
-            }
-            best.map(|b| b.1)
+            label(*p, *nrm, NEAR_LABEL)
+                .filter(|(c, _)| *c <= NEAR_LABEL)
+                .or_else(|| label(*p, *nrm, SNAP_DISTANCE))
+                .map(|b| b.1)
         })
         .collect();
     let mut by_stroke: Vec<Vec<usize>> = vec![Vec::new(); template.strokes.len()];

@@ -621,22 +621,35 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 }
 
 /// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
-/// points.
+/// points. The edges are swept in order of their left ends, so only pairs whose x-ranges
+/// overlap are tested (about O(n log n) for a stroke, where testing every pair is O(n²)).
 pub fn is_simple(poly: &[Point]) -> bool {
     let n = poly.len();
     if n < 3 {
         return false;
     }
+    let edge = |i: usize| (poly[i], poly[(i + 1) % n]);
+    let mut order: Vec<(f64, f64, usize)> = Vec::with_capacity(n);
     for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let (a, b) = edge(i);
         if a == b {
             return false;
         }
-        for j in i + 1..n {
-            if j == i + 1 || (i == 0 && j == n - 1) {
+        order.push((a.x.min(b.x), a.x.max(b.x), i));
+    }
+    order.sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.2.cmp(&q.2)));
+    for (k, &(_, right, i)) in order.iter().enumerate() {
+        let (a, b) = edge(i);
+        for &(left, _, j) in &order[k + 1..] {
+            if left > right {
+                break;
+            }
+            let (lo, hi) = (i.min(j), i.max(j));
+            if hi == lo + 1 || (lo == 0 && hi == n - 1) {
                 continue;
             }
-            if segments_meet(a, b, poly[j], poly[(j + 1) % n]) {
+            let (c, d) = edge(j);
+            if segments_meet(a, b, c, d) {
                 return false;
             }
         }
@@ -817,6 +830,63 @@ mod simple_tests {
             let full = is_simple(&moved);
             assert_eq!(stays_simple(&star, v, q), full, "vertex {v} to {q:?}");
             if full {
+                fine += 1;
+            } else {
+                crossing += 1;
+            }
+        }
+        assert!(
+            crossing > 100 && fine > 100,
+            "{crossing} crossing, {fine} simple"
+        );
+    }
+
+    /// The sweep finds a crossing exactly where testing every pair of edges does, on polygons
+    /// with one or two vertices moved at random (touching and collinear cases included, since
+    /// the moves land on a coarse grid).
+    #[test]
+    fn the_sweep_agrees_with_testing_every_pair() {
+        let every_pair = |poly: &[Point]| {
+            let n = poly.len();
+            (0..n).all(|i| poly[i] != poly[(i + 1) % n])
+                && (0..n).all(|i| {
+                    (i + 2..n).all(|j| {
+                        (i == 0 && j == n - 1)
+                            || !segments_meet(
+                                poly[i],
+                                poly[(i + 1) % n],
+                                poly[j],
+                                poly[(j + 1) % n],
+                            )
+                    })
+                })
+        };
+        let ring: Vec<Point> = (0..16)
+            .map(|k| {
+                let a = k as f64 / 16.0 * std::f64::consts::TAU;
+                Point::new((100.0 * a.cos()).round(), (60.0 * a.sin()).round())
+            })
+            .collect();
+        let mut seed = 11u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as usize
+        };
+        let (mut crossing, mut fine) = (0, 0);
+        for _ in 0..3000 {
+            let mut poly = ring.clone();
+            for _ in 0..1 + rand() % 2 {
+                let v = rand() % poly.len();
+                poly[v] = Point::new(
+                    (rand() % 13) as f64 * 20.0 - 120.0,
+                    (rand() % 9) as f64 * 20.0 - 80.0,
+                );
+            }
+            let expected = every_pair(&poly);
+            assert_eq!(is_simple(&poly), expected, "{poly:?}");
+            if expected {
                 fine += 1;
             } else {
                 crossing += 1;
