@@ -33,6 +33,11 @@ const SAMPLE_STEP: f64 = 3.0;
 /// At most this many points of each set go into the character-level registration.
 const MAX_SKELETON_POINTS: usize = 220;
 const MAX_MEDIAN_POINTS: usize = 110;
+/// The affine registration sees every second skeleton point: its six parameters need fewer
+/// than the field does. Measured on the first 1500 hanzi against all of them: affine CPU −57 %;
+/// reconstruction IoU WenQuanYi 0.9791 → 0.9789 (p5 0.9184 → 0.9159), SungtiL 0.9579 →
+/// 0.9578; synthetic strong 92.07 → 91.80 %, medium 99.47 → 99.53 %.
+const AFFINE_POINTS: usize = 110;
 /// A visible point is snapped only to outline within this distance (template units).
 const SNAP_DISTANCE: f64 = 40.0;
 /// The radius searched first when labelling an outline sample (see `register_and_fit`).
@@ -1520,7 +1525,7 @@ fn register_and_fit(
         .flat_map(|s| s.median.iter().copied())
         .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
-    let (aff, st) = cpd::affine(&x, &y, affine);
+    let (aff, st) = cpd::affine(&thin(&x, AFFINE_POINTS), &y, affine);
     let mut iterations = [st.iterations, 0];
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "affine" });
