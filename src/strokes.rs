@@ -150,7 +150,10 @@ impl Default for DecomposeParams {
                 lambda: 2.0,
                 max_iterations: 60,
                 tolerance,
-                rank: 40,
+                // Measured on the first 1500 hanzi against 40: instructions −4.6 %,
+                // reconstruction IoU within ±0.0001 on WenQuanYi, SungtiL and FandolHei (24
+                // costs SungtiL 0.0007).
+                rank: 30,
                 sigma2: Some(0.03),
                 ridge: 0.0,
             },
