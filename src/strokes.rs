@@ -406,19 +406,43 @@ fn vertex_normals(poly: &[Point]) -> Vec<Vec2> {
         .collect()
 }
 
-/// Squared distance from `p` to segment `ab`, and the segment's outward normal (for a
-/// counter-clockwise polygon).
-fn segment_distance(a: Point, b: Point, p: Point) -> (f64, Vec2) {
-    let ab = b - a;
-    let l2 = ab.hypot2();
-    let t = if l2 > 0.0 {
-        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let d = (p - a.lerp(b, t)).hypot2();
-    let l = l2.sqrt().max(1e-12);
-    (d, Vec2::new(ab.y / l, -ab.x / l))
+/// One polygon edge as the cutting step measures it: its start, its vector and squared length,
+/// and its outward normal (for a counter-clockwise polygon), worked out once per edge rather
+/// than at every query that meets it.
+#[derive(Clone, Copy)]
+struct Edge {
+    a: Point,
+    ab: Vec2,
+    l2: f64,
+    normal: Vec2,
+    poly: u16,
+    index: u32,
+}
+
+impl Edge {
+    fn new(a: Point, b: Point, poly: u16, index: u32) -> Edge {
+        let ab = b - a;
+        let l2 = ab.hypot2();
+        let l = l2.sqrt().max(1e-12);
+        Edge {
+            a,
+            ab,
+            l2,
+            normal: Vec2::new(ab.y / l, -ab.x / l),
+            poly,
+            index,
+        }
+    }
+
+    /// Squared distance from `p`.
+    fn distance2(&self, p: Point) -> f64 {
+        let t = if self.l2 > 0.0 {
+            ((p - self.a).dot(self.ab) / self.l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p - (self.a + self.ab * t)).hypot2()
+    }
 }
 
 /// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
@@ -428,8 +452,8 @@ struct EdgeGrid {
     cell: f64,
     cols: usize,
     rows: usize,
-    /// Per cell: (polygon, edge) pairs whose bounding box meets the cell.
-    cells: Vec<Vec<(u16, u32)>>,
+    /// Per cell: the edges whose bounding box meets the cell.
+    cells: Vec<Vec<Edge>>,
 }
 
 impl EdgeGrid {
@@ -465,11 +489,12 @@ impl EdgeGrid {
             let n = poly.len();
             for i in 0..n {
                 let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let edge = Edge::new(a, b, s as u16, i as u32);
                 let (cx0, cy0) = grid.cell_of(Point::new(a.x.min(b.x), a.y.min(b.y)));
                 let (cx1, cy1) = grid.cell_of(Point::new(a.x.max(b.x), a.y.max(b.y)));
                 for cy in cy0..=cy1 {
                     for cx in cx0..=cx1 {
-                        grid.cells[cy * cols + cx].push((s as u16, i as u32));
+                        grid.cells[cy * cols + cx].push(edge);
                     }
                 }
             }
@@ -486,13 +511,7 @@ impl EdgeGrid {
     /// For every polygon, its nearest edge to `p` among those within `radius` (squared
     /// distance, edge index, outward normal), or infinity. Ties go to the lower edge index, so
     /// the answer is the one a full scan of each polygon would give.
-    fn nearest_per_stroke(
-        &self,
-        polys: &[Polygon],
-        p: Point,
-        radius: f64,
-        out: &mut [(f64, u32, Vec2)],
-    ) {
+    fn nearest_per_stroke(&self, p: Point, radius: f64, out: &mut [(f64, u32, Vec2)]) {
         out.fill((f64::INFINITY, 0, Vec2::ZERO));
         if self.cols == 0 {
             return;
@@ -510,14 +529,11 @@ impl EdgeGrid {
         let (cx1, cy1) = self.cell_of(hi);
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
-                for &(s, i) in &self.cells[cy * self.cols + cx] {
-                    let poly = &polys[s as usize];
-                    let n = poly.len();
-                    let (d, nrm) =
-                        segment_distance(poly[i as usize], poly[(i as usize + 1) % n], p);
-                    let best = &mut out[s as usize];
-                    if d < best.0 || (d == best.0 && i < best.1) {
-                        *best = (d, i, nrm);
+                for e in &self.cells[cy * self.cols + cx] {
+                    let d = e.distance2(p);
+                    let best = &mut out[e.poly as usize];
+                    if d < best.0 || (d == best.0 && e.index < best.1) {
+                        *best = (d, e.index, e.normal);
                     }
                 }
             }
@@ -1559,7 +1575,7 @@ fn register_and_fit(
     let edges = EdgeGrid::new(&carried, 32.0);
     let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
     let mut label = |p: Point, nrm: Vec2, radius: f64| -> Option<(f64, u16)> {
-        edges.nearest_per_stroke(&carried, p, radius, &mut nearest);
+        edges.nearest_per_stroke(p, radius, &mut nearest);
         let mut best: Option<(f64, u16)> = None;
         for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
             let d = d2.sqrt();
@@ -1611,12 +1627,12 @@ fn register_and_fit(
         let snap = |p: Point, nrm: Vec2| -> Option<usize> {
             let mut best: Option<(f64, usize)> = None;
             for &i in &by_stroke[s] {
-                let d = (samples.pts[i] - p).hypot();
+                let d2 = (samples.pts[i] - p).hypot2();
                 let agree = samples.normal[i].dot(nrm);
-                if d > SNAP_DISTANCE || agree < 0.3 {
+                if d2 > SNAP_DISTANCE * SNAP_DISTANCE || agree < 0.3 {
                     continue;
                 }
-                let cost = d + 10.0 * (1.0 - agree);
+                let cost = d2.sqrt() + 10.0 * (1.0 - agree);
                 if best.is_none_or(|(b, _)| cost < b) {
                     best = Some((cost, i));
                 }
