@@ -239,14 +239,22 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
 /// point strictly inside the box keeps its winding number; where the ring leaves the box its
 /// clipped copy runs along the box's side, so a ring may come back with edges doubled there.
 pub fn clip_to_box(ring: &[Point], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Polygon {
+    clip_to_sides(
+        ring,
+        [
+            &|p: Point| p.x - x0,
+            &|p: Point| x1 - p.x,
+            &|p: Point| p.y - y0,
+            &|p: Point| y1 - p.y,
+        ],
+    )
+}
+
+/// A ring clipped to the intersection of half-planes, each given by a function that is ≥ 0 on
+/// its inside and affine in the point (so that an edge meets the side where it is zero):
+/// Sutherland–Hodgman, one side at a time, with the properties [`clip_to_box`] states.
+fn clip_to_sides<const N: usize>(ring: &[Point], sides: [&dyn Fn(Point) -> f64; N]) -> Polygon {
     let mut cur: Vec<Point> = ring.to_vec();
-    // Each side: signed distance inside (≥ 0) and the crossing of an edge with it.
-    let sides: [&dyn Fn(Point) -> f64; 4] = [
-        &|p: Point| p.x - x0,
-        &|p: Point| x1 - p.x,
-        &|p: Point| p.y - y0,
-        &|p: Point| y1 - p.y,
-    ];
     for side in sides {
         if cur.is_empty() {
             break;
@@ -266,6 +274,25 @@ pub fn clip_to_box(ring: &[Point], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Po
         cur = next;
     }
     cur
+}
+
+/// Area shared by the triangle `t` (counter-clockwise) and the region `rings` (a union: simple
+/// contours, holes reversed). Each ring near the triangle is clipped to it; clipping to a
+/// convex region keeps every winding number inside it, so the clipped rings' signed areas sum
+/// to the region's area within the triangle, with no overlay.
+pub fn triangle_overlap_area(t: &[Point; 3], rings: &[Polygon]) -> f64 {
+    let (tx0, ty0, tx1, ty1) = bbox(t.iter());
+    let side = |a: Point, b: Point| move |p: Point| (b - a).cross(p - a);
+    let (s0, s1, s2) = (side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0]));
+    rings
+        .iter()
+        .filter(|r| {
+            let (x0, y0, x1, y1) = bbox(r.iter());
+            x0 <= tx1 && tx0 <= x1 && y0 <= ty1 && ty0 <= y1
+        })
+        .map(|r| signed_area(&clip_to_sides(r, [&s0, &s1, &s2])))
+        .sum::<f64>()
+        .max(0.0)
 }
 
 /// Intersection over union of two filled regions, computed exactly with polygon booleans.
@@ -405,6 +432,54 @@ mod tests {
         b.reverse();
         let polys = vec![rect(0.0, 0.0, 2.0, 2.0), b];
         assert!((filled_area(&polys) - 4.0).abs() < 1e-9);
+    }
+
+    /// Clipping to a triangle gives the area the overlay gives, for triangles across a ring
+    /// with a hole, inside it, over the hole and outside it.
+    #[test]
+    fn a_triangle_overlap_is_the_overlay_overlap() {
+        let mut hole = rect(30.0, 30.0, 70.0, 60.0);
+        hole.reverse();
+        let region = vec![
+            rect(0.0, 0.0, 100.0, 90.0),
+            hole,
+            rect(120.0, 0.0, 140.0, 40.0),
+        ];
+        let mut seed = 3u64;
+        let mut rand = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 33) as f64 / (1u64 << 31) as f64 * 180.0 - 20.0
+        };
+        let (mut partial, mut tested) = (0, 0);
+        while tested < 300 {
+            let t = [0.0; 6].map(|_| rand());
+            let mut tri = [
+                Point::new(t[0], t[1]),
+                Point::new(t[2], t[3]),
+                Point::new(t[4], t[5]),
+            ];
+            if signed_area(&tri).abs() < 1.0 {
+                continue;
+            }
+            if signed_area(&tri) < 0.0 {
+                tri.swap(1, 2);
+            }
+            let (clipped, overlay) = (
+                triangle_overlap_area(&tri, &region),
+                overlap_area(&tri, &region),
+            );
+            assert!(
+                (clipped - overlay).abs() < 1e-6 * signed_area(&tri).max(1.0),
+                "{tri:?}: {clipped} vs {overlay}"
+            );
+            if clipped > 1.0 && clipped < signed_area(&tri) - 1.0 {
+                partial += 1;
+            }
+            tested += 1;
+        }
+        assert!(partial > 50, "{partial} triangles partly inside");
     }
 
     #[test]

@@ -836,9 +836,9 @@ fn signed_inside(t: &[Point; 3], contours: &[Polygon]) -> f64 {
     if a.abs() < 1e-9 {
         0.0
     } else if a > 0.0 {
-        crate::geometry::overlap_area(t, contours)
+        crate::geometry::triangle_overlap_area(t, contours)
     } else {
-        -crate::geometry::overlap_area(&[t[0], t[2], t[1]], contours)
+        -crate::geometry::triangle_overlap_area(&[t[0], t[2], t[1]], contours)
     }
 }
 
