@@ -142,8 +142,9 @@ fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>
 
 /// Parameter and squared distance of the point of quadratic (p0, p1, p2) nearest to `p`,
 /// by Newton steps from `t` (samples come in order along the curve, so their chord-length
-/// parameters start each search close). Any point of the curve bounds the true distance from
-/// above, so an accuracy check made with it errs on the safe side.
+/// parameters start each search close): at most four, fewer once a step moves t by less than
+/// 1e-10. Any point of the curve bounds the true distance from above, so an accuracy check
+/// made with it errs on the safe side.
 fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) {
     let (a, b, c) = (p0.to_vec2(), p1.to_vec2(), p2.to_vec2());
     let dd = (c - b * 2.0 + a) * 2.0; // second derivative
@@ -155,7 +156,12 @@ fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) 
         if den.abs() < 1e-12 {
             break;
         }
-        t = (t - r.dot(d1) / den).clamp(0.0, 1.0);
+        let next = (t - r.dot(d1) / den).clamp(0.0, 1.0);
+        let settled = (next - t).abs() < 1e-10;
+        t = next;
+        if settled {
+            break;
+        }
     }
     (t, (eval(t) - p.to_vec2()).hypot2())
 }
