@@ -803,6 +803,27 @@ fn connect(strokes: &[StrokeTemplate], a: usize, b: usize) -> [VertexRef; 3] {
 mod simple_tests {
     use super::*;
 
+    /// A deterministic stream of pseudo-random 31-bit numbers.
+    fn numbers(mut seed: u64) -> impl FnMut() -> u64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 33
+        }
+    }
+
+    /// Runs `trial` (which returns whether its polygon was simple) `n` times and checks that
+    /// both outcomes came up often enough for the agreement tested to mean something.
+    fn both_outcomes(n: usize, mut trial: impl FnMut(usize) -> bool) {
+        let simple = (0..n).filter(|&k| trial(k)).count();
+        let crossing = n - simple;
+        assert!(
+            crossing > 100 && simple > 100,
+            "{crossing} crossing, {simple} simple"
+        );
+    }
+
     /// For a simple polygon, the O(n) test of one moved vertex agrees with the full test.
     #[test]
     fn stays_simple_agrees_with_is_simple() {
@@ -814,31 +835,17 @@ mod simple_tests {
             })
             .collect();
         assert!(is_simple(&star));
-        let mut seed = 7u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) as f64 / (1u64 << 31) as f64) * 240.0 - 120.0
-        };
-        let (mut crossing, mut fine) = (0, 0);
-        for k in 0..2000 {
+        let mut next = numbers(7);
+        let mut rand = || (next() as f64 / (1u64 << 31) as f64) * 240.0 - 120.0;
+        both_outcomes(2000, |k| {
             let v = k % star.len();
             let q = Point::new(rand(), rand());
             let mut moved = star.clone();
             moved[v] = q;
             let full = is_simple(&moved);
             assert_eq!(stays_simple(&star, v, q), full, "vertex {v} to {q:?}");
-            if full {
-                fine += 1;
-            } else {
-                crossing += 1;
-            }
-        }
-        assert!(
-            crossing > 100 && fine > 100,
-            "{crossing} crossing, {fine} simple"
-        );
+            full
+        });
     }
 
     /// The sweep finds a crossing exactly where testing every pair of edges does, on polygons
@@ -867,15 +874,9 @@ mod simple_tests {
                 Point::new((100.0 * a.cos()).round(), (60.0 * a.sin()).round())
             })
             .collect();
-        let mut seed = 11u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as usize
-        };
-        let (mut crossing, mut fine) = (0, 0);
-        for _ in 0..3000 {
+        let mut next = numbers(11);
+        let mut rand = || next() as usize;
+        both_outcomes(3000, |_| {
             let mut poly = ring.clone();
             for _ in 0..1 + rand() % 2 {
                 let v = rand() % poly.len();
@@ -886,15 +887,7 @@ mod simple_tests {
             }
             let expected = every_pair(&poly);
             assert_eq!(is_simple(&poly), expected, "{poly:?}");
-            if expected {
-                fine += 1;
-            } else {
-                crossing += 1;
-            }
-        }
-        assert!(
-            crossing > 100 && fine > 100,
-            "{crossing} crossing, {fine} simple"
-        );
+            expected
+        });
     }
 }
