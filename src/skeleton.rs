@@ -13,7 +13,7 @@ use kurbo::{Point, Vec2};
 use rustc_hash::FxHashSet as HashSet;
 
 /// Outline sample spacing for the triangulation, template units. Measured on the first 1500
-/// hanzi against 6: skeleton instructions −32 %; reconstruction IoU KaitiM 0.9913 → 0.9907,
+/// hanzi against 6: skeleton CPU −32 %; reconstruction IoU KaitiM 0.9913 → 0.9907,
 /// WenQuanYi 0.9789 → 0.9788 (p5 0.9159 → 0.9205), SungtiL 0.9578 → 0.9576, FandolHei 0.9784 →
 /// 0.9780; synthetic strong 91.80 → 92.13 %.
 pub const OUTLINE_STEP: f64 = 8.0;

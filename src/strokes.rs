@@ -150,9 +150,9 @@ impl Default for DecomposeParams {
                 lambda: 2.0,
                 max_iterations: 60,
                 tolerance,
-                // Measured on the first 1500 hanzi against 40: instructions −4.6 %,
-                // reconstruction IoU within ±0.0001 on WenQuanYi, SungtiL and FandolHei (24
-                // costs SungtiL 0.0007).
+                // Against 40: reconstruction IoU within ±0.0001 on the first 1500 hanzi of
+                // WenQuanYi, SungtiL and FandolHei (24 costs SungtiL 0.0007); instructions
+                // −4.6 % decomposing the first 150 WenQuanYi hanzi (callgrind).
                 rank: 30,
                 sigma2: Some(0.03),
                 ridge: 0.0,
@@ -1591,7 +1591,8 @@ fn register_and_fit(
         best
     };
     // A stroke's cost is at least its distance, so a best cost within a small radius cannot be
-    // beaten by a stroke farther off: the full radius is searched only when it is not found near.
+    // beaten by a stroke farther off: the full radius is searched only when it is not found near
+    // (for 92 % of KaitiM's samples it is, 62 % of SungtiL's, 44 % of WenQuanYi's).
     let labels: Vec<Option<u16>> = samples
         .pts
         .iter()
