@@ -30,15 +30,14 @@ pub struct Skeleton {
 
 /// The chordal axis of an outline.
 pub fn skeleton(outline: &Outline) -> Skeleton {
-    // Rounding to the grid can make two constraints meet; another spacing avoids it.
-    for step in [
-        OUTLINE_STEP,
-        OUTLINE_STEP * 0.93,
-        OUTLINE_STEP * 1.07,
-        OUTLINE_STEP * 0.81,
-    ] {
-        if let Some(s) = skeleton_at(outline, step) {
-            return s;
+    // Rounding to the grid can make two constraints meet, and where two contours nearly touch
+    // the chords of a coarse spacing can cross; another spacing, then a finer one, avoids it
+    // (AR PL KaitiM GB's 悱 needs one of the finer).
+    for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
+        for f in [1.0, 0.93, 1.07, 0.81] {
+            if let Some(s) = skeleton_at(outline, base * f) {
+                return s;
+            }
         }
     }
     Skeleton::default()
