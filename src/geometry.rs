@@ -210,6 +210,18 @@ pub fn bbox<'a>(points: impl IntoIterator<Item = &'a Point>) -> (f64, f64, f64, 
     )
 }
 
+/// The rings whose bounding box meets the box (x0, y0, x1, y1): a ring farther off has
+/// winding number 0 everywhere in the box, so it adds nothing to an area measured there.
+fn rings_near(
+    rings: &[Polygon],
+    (bx0, by0, bx1, by1): (f64, f64, f64, f64),
+) -> impl Iterator<Item = &Polygon> {
+    rings.iter().filter(move |r| {
+        let (x0, y0, x1, y1) = bbox(r.iter());
+        x0 <= bx1 && bx0 <= x1 && y0 <= by1 && by0 <= y1
+    })
+}
+
 /// Area shared by the simple polygon `p` and the region `rings` (simple, non-overlapping
 /// contours, holes reversed — a union), without simplifying either first; contours whose
 /// bounding boxes miss `p`'s are skipped.
@@ -219,12 +231,7 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     // overlay's cost grows with the glyph's whole outline otherwise.
     let m = 1.0;
     let window = (px0 - m, py0 - m, px1 + m, py1 + m);
-    let near: Vec<Polygon> = rings
-        .iter()
-        .filter(|r| {
-            let (x0, y0, x1, y1) = bbox(r.iter());
-            x0 <= px1 && px0 <= x1 && y0 <= py1 && py0 <= y1
-        })
+    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1))
         .map(|r| clip_to_box(r, window))
         .filter(|r| r.len() >= 3)
         .collect();
@@ -281,15 +288,9 @@ fn clip_to_sides<const N: usize>(ring: &[Point], sides: [&dyn Fn(Point) -> f64; 
 /// convex region keeps every winding number inside it, so the clipped rings' signed areas sum
 /// to the region's area within the triangle, with no overlay.
 pub fn triangle_overlap_area(t: &[Point; 3], rings: &[Polygon]) -> f64 {
-    let (tx0, ty0, tx1, ty1) = bbox(t.iter());
     let side = |a: Point, b: Point| move |p: Point| (b - a).cross(p - a);
     let (s0, s1, s2) = (side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0]));
-    rings
-        .iter()
-        .filter(|r| {
-            let (x0, y0, x1, y1) = bbox(r.iter());
-            x0 <= tx1 && tx0 <= x1 && y0 <= ty1 && ty0 <= y1
-        })
+    rings_near(rings, bbox(t.iter()))
         .map(|r| signed_area(&clip_to_sides(r, [&s0, &s1, &s2])))
         .sum::<f64>()
         .max(0.0)

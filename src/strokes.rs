@@ -1592,7 +1592,9 @@ fn register_and_fit(
     };
     // A stroke's cost is at least its distance, so a best cost within a small radius cannot be
     // beaten by a stroke farther off: the full radius is searched only when it is not found near
-    // (for 92 % of KaitiM's samples it is, 62 % of SungtiL's, 44 % of WenQuanYi's).
+    // (for 92 % of KaitiM's samples it is, 62 % of SungtiL's, 44 % of WenQuanYi's). Against one
+    // search of the full radius, on the first 150 hanzi: instructions −3.7 % on KaitiM,
+    // +0.5 % on WenQuanYi (callgrind).
     let labels: Vec<Option<u16>> = samples
         .pts
         .iter()
