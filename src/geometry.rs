@@ -222,24 +222,34 @@ fn rings_near(
     })
 }
 
-/// Area shared by the simple polygon `p` and the region `rings` (simple, non-overlapping
-/// contours, holes reversed — a union), without simplifying either first; contours whose
-/// bounding boxes miss `p`'s are skipped.
+/// Area shared by the polygon `p` (non-zero fill) and the region `rings` (simple,
+/// non-overlapping contours, holes reversed — a union); contours whose bounding boxes miss
+/// `p`'s are skipped. Measured by [`crate::boolean_area`], with an overlay only where that
+/// finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
-    // Only the rings near p matter, and only their part inside p's box (a margin wide): the
-    // overlay's cost grows with the glyph's whole outline otherwise.
+    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1)).cloned().collect();
+    if near.is_empty() {
+        return 0.0;
+    }
+    let owned = p.to_vec();
+    let a = std::slice::from_ref(&owned);
+    if let Some((_, inter)) = crate::boolean_area::union_and_intersection(a, &near) {
+        return inter;
+    }
+    // Only the rings' part inside p's box (a margin wide) matters to the overlay, whose cost
+    // grows with the glyph's whole outline otherwise.
     let m = 1.0;
     let window = (px0 - m, py0 - m, px1 + m, py1 + m);
-    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1))
+    let near: Vec<Polygon> = near
+        .iter()
         .map(|r| clip_to_box(r, window))
         .filter(|r| r.len() >= 3)
         .collect();
     if near.is_empty() {
         return 0.0;
     }
-    let a = to_rings(std::slice::from_ref(&p.to_vec()));
-    shapes_area(&a.overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
+    shapes_area(&to_rings(a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
 }
 
 /// A ring clipped to the box (x0, y0, x1, y1) (Sutherland–Hodgman, one side at a time). Every
@@ -355,6 +365,22 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
             },
         };
     }
+    let iou_of = |area_a: f64, inter: f64| {
+        let uni = area_a + area_region - inter;
+        if uni <= 0.0 {
+            0.0
+        } else {
+            (inter / uni).clamp(0.0, 1.0)
+        }
+    };
+    if !gaps {
+        if let Some((area_a, inter)) = crate::boolean_area::union_and_intersection(a, region) {
+            return Cover {
+                iou: iou_of(area_a, inter),
+                gaps: Vec::new(),
+            };
+        }
+    }
     let (subj, clip) = (to_rings(region), to_rings(a));
     let mut overlay = FloatOverlay::with_subj_and_clip(&subj, &clip);
     let Some(graph) = overlay.build_graph_view(FillRule::NonZero) else {
@@ -375,13 +401,8 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     } else {
         Vec::new()
     };
-    let uni = area_a + area_region - inter;
     Cover {
-        iou: if uni <= 0.0 {
-            0.0
-        } else {
-            (inter / uni).clamp(0.0, 1.0)
-        },
+        iou: iou_of(area_a, inter),
         gaps,
     }
 }
@@ -435,8 +456,9 @@ mod tests {
         assert!((filled_area(&polys) - 4.0).abs() < 1e-9);
     }
 
-    /// Clipping to a triangle gives the area the overlay gives, for triangles across a ring
-    /// with a hole, inside it, over the hole and outside it.
+    /// Clipping to a triangle gives the area `overlap_area` gives (to 1e-5 of the triangle's:
+    /// that moves vertices by up to 1e-7, see `boolean_area`), for triangles across a ring with
+    /// a hole, inside it, over the hole and outside it.
     #[test]
     fn a_triangle_overlap_is_the_overlay_overlap() {
         let mut hole = rect(30.0, 30.0, 70.0, 60.0);
@@ -472,7 +494,7 @@ mod tests {
                 overlap_area(&tri, &region),
             );
             assert!(
-                (clipped - overlay).abs() < 1e-6 * signed_area(&tri).max(1.0),
+                (clipped - overlay).abs() < 1e-5 * signed_area(&tri).max(1.0),
                 "{tri:?}: {clipped} vs {overlay}"
             );
             if clipped > 1.0 && clipped < signed_area(&tri) - 1.0 {

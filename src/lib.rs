@@ -14,6 +14,7 @@
 pub mod arap;
 pub mod atomic;
 pub mod bench;
+pub mod boolean_area;
 pub mod charset;
 pub mod compare;
 pub mod convert;

@@ -1,0 +1,378 @@
+//! Exact areas of boolean combinations of two polygon sets, without building the result's
+//! contours: what the reconstruction IoU and the "outside the glyph" checks need, at a fraction
+//! of an overlay's cost.
+//!
+//! By Green's theorem a region's area is ½∮ (x dy − y dx) over its boundary. The boundary of a
+//! region defined by the winding numbers of the two sets — {w_A ≠ 0} for A's union (non-zero
+//! fill), {w_A ≠ 0 ∧ w_B ≠ 0} for the intersection — is made of the pieces of the input edges,
+//! split where edges cross, across which that predicate changes. So each piece P→Q adds
+//! ½·cross(P, Q)·([f(left)] − [f(right)]) and no contour is ever linked up.
+//!
+//! The winding numbers beside every piece come from walking each ring in order: just right of
+//! an edge they change by ±1 where it crosses another edge (the crossed edge's set, by the side
+//! it comes from), and not at a vertex, where the right-hand sides of the edges before and after
+//! are one wedge. One ray cast per ring, from the middle of its longest piece, gives their values
+//! there; left of an edge its own set's winding is one more than right of it. The second set is
+//! a union (a glyph's outline), so its own winding is 0 right of its edges and 1 left of them,
+//! and its edges are never tested against each other.
+//!
+//! Inputs in special position (a vertex on another edge, collinear overlapping edges, a vertex
+//! shared by two polygons, as snapping onto the same outline makes them) would break that count,
+//! so every vertex is first moved by its own deterministic offset of at most [`JITTER`] units.
+//! That changes an area by about the perimeter times the offset (below 1e-9 of a glyph's area).
+//! Where two edges cross, both are split at one computed point, so that the two sides of a
+//! sliver (edges crossing at a shallow angle) cancel. Crossings are decided with exact orientation predicates (`robust`), so the decisions agree
+//! with each other; a ring whose winding numbers do not come back to their start when it closes
+//! (which would mean a decision was inconsistent) makes the result `None`, and callers fall back
+//! to an overlay.
+
+use crate::geometry::Polygon;
+use kurbo::Point;
+
+/// The largest offset a vertex is moved by before its areas are measured (template units).
+const JITTER: f64 = 1e-7;
+
+/// The two sets of an area computation.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Set {
+    A,
+    B,
+}
+
+struct Edge {
+    a: Point,
+    b: Point,
+    set: Set,
+    ring: u32,
+}
+
+/// Areas of `a`'s union (non-zero fill) and of its intersection with the region `b`, in that
+/// order. `b` must be a union already, as [`crate::geometry::union`] makes it and
+/// [`crate::outline::Outline`] holds a glyph: contours that neither cross nor overlap, holes
+/// reversed, so that every edge of `b` has the region on its left and nothing on its right.
+/// Then `b`'s edges need not be tested against each other, nor its winding followed along
+/// them. `None` if the walk found its crossing decisions
+/// inconsistent (see the module's documentation).
+pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)> {
+    let mut edges: Vec<Edge> = Vec::new();
+    // Each ring's edges, in order, as a range of `edges`.
+    let mut rings: Vec<std::ops::Range<usize>> = Vec::new();
+    for (set, polys) in [(Set::A, a), (Set::B, b)] {
+        for poly in polys {
+            let r = rings.len() as u32;
+            let mut pts: Vec<Point> = Vec::with_capacity(poly.len());
+            for &p in poly {
+                if pts.last() != Some(&p) {
+                    pts.push(p);
+                }
+            }
+            while pts.len() > 1 && pts.first() == pts.last() {
+                pts.pop();
+            }
+            if pts.len() < 3 {
+                continue;
+            }
+            for (k, p) in pts.iter_mut().enumerate() {
+                *p += jitter((r as u64) << 32 | k as u64);
+            }
+            let start = edges.len();
+            let n = pts.len();
+            edges.extend((0..n).map(|k| Edge {
+                a: pts[k],
+                b: pts[(k + 1) % n],
+                set,
+                ring: r,
+            }));
+            rings.push(start..edges.len());
+        }
+    }
+    if edges.is_empty() {
+        return Some((0.0, 0.0));
+    }
+    let adjacent = |i: usize, j: usize| {
+        let (ei, ej) = (&edges[i], &edges[j]);
+        if ei.ring != ej.ring {
+            return false;
+        }
+        let r = &rings[ei.ring as usize];
+        let n = r.len();
+        let (ki, kj) = (i - r.start, j - r.start);
+        (ki + 1) % n == kj || (kj + 1) % n == ki
+    };
+
+    // Every crossing, as (edge, parameter along it, set of the edge crossed, winding change):
+    // a sweep in x, each edge tested against the earlier edges whose x-range it meets. Only B's
+    // edges within A's bounding box can cross A's.
+    let min_x = |e: &Edge| e.a.x.min(e.b.x);
+    let max_x = |e: &Edge| e.a.x.max(e.b.x);
+    let (ax0, ay0, ax1, ay1) =
+        crate::geometry::bbox(edges.iter().filter(|e| e.set == Set::A).map(|e| &e.a));
+    let mut order: Vec<(f64, u32)> = edges
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| {
+            e.set == Set::A
+                || (max_x(e) >= ax0
+                    && min_x(e) <= ax1
+                    && e.a.y.max(e.b.y) >= ay0
+                    && e.a.y.min(e.b.y) <= ay1)
+        })
+        .map(|(k, e)| (min_x(e), k as u32))
+        .collect();
+    order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let mut crossings: Vec<(u32, f64, Point, Set, i32)> = Vec::new();
+    let mut active: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    for &(x, i) in &order {
+        let ei = &edges[i as usize];
+        let (y0, y1) = (ei.a.y.min(ei.b.y), ei.a.y.max(ei.b.y));
+        for set in [Set::A, Set::B] {
+            if set == Set::B && ei.set == Set::B {
+                continue;
+            }
+            let list = &mut active[set as usize];
+            list.retain(|&j| max_x(&edges[j as usize]) >= x);
+            for &j in list.iter() {
+                let ej = &edges[j as usize];
+                if ej.a.y.max(ej.b.y) < y0 || ej.a.y.min(ej.b.y) > y1 {
+                    continue;
+                }
+                let (o1, o2) = (orient(ei.a, ei.b, ej.a), orient(ei.a, ei.b, ej.b));
+                if (o1 > 0.0) == (o2 > 0.0) {
+                    continue;
+                }
+                let (o3, o4) = (orient(ej.a, ej.b, ei.a), orient(ej.a, ej.b, ei.b));
+                if (o3 > 0.0) == (o4 > 0.0) || adjacent(i as usize, j as usize) {
+                    continue;
+                }
+                let (di, dj) = (ei.b - ei.a, ej.b - ej.a);
+                let den = di.cross(dj);
+                let ti = ((ej.a - ei.a).cross(dj) / den).clamp(0.0, 1.0);
+                // Both edges' pieces end at the one point: where two edges cross at a shallow
+                // angle (one side of a sliver, as snapping makes them) the point is placed
+                // poorly along them, but the pieces' areas then still cancel.
+                let p = ei.a.lerp(ei.b, ti);
+                let tj = ((p - ej.a).dot(dj) / dj.hypot2()).clamp(0.0, 1.0);
+                // Walking along i across j: from j's right to its left (+1) when j comes from
+                // i's left, since then j points to i's right.
+                crossings.push((i, ti, p, ej.set, if o1 > 0.0 { 1 } else { -1 }));
+                crossings.push((j, tj, p, ei.set, if o3 > 0.0 { 1 } else { -1 }));
+            }
+        }
+        active[ei.set as usize].push(i);
+    }
+    crossings.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
+    // Each edge's crossings, as a range of `crossings`.
+    let mut first = vec![0usize; edges.len() + 1];
+    for c in &crossings {
+        first[c.0 as usize + 1] += 1;
+    }
+    for k in 0..edges.len() {
+        first[k + 1] += first[k];
+    }
+
+    let origin = edges[0].a;
+    let (mut union_a, mut inter) = (0.0, 0.0);
+    for ring in &rings {
+        // The ring's pieces in order, each with its edge, its ends and the winding change met at
+        // its end.
+        let pieces = || {
+            ring.clone().flat_map(|e| {
+                let edge = &edges[e];
+                let ends = crossings[first[e]..first[e + 1]]
+                    .iter()
+                    .map(|c| (c.2, Some((c.3, c.4))))
+                    .chain(std::iter::once((edge.b, None)));
+                let mut from = edge.a;
+                ends.map(move |(to, change)| {
+                    let piece = (e, from, to, change);
+                    from = to;
+                    piece
+                })
+            })
+        };
+        // The windings are counted from the ring's longest piece, the one least affected by
+        // how precisely the crossings are placed along it.
+        let mut w = [0i32; 2];
+        let mut longest: Option<(f64, usize, Point, [i32; 2])> = None;
+        for (e, from, to, change) in pieces() {
+            let len = (to - from).hypot2();
+            if longest.is_none_or(|l| len > l.0) {
+                longest = Some((len, e, from.midpoint(to), w));
+            }
+            if let Some((set, d)) = change {
+                w[set as usize] += d;
+            }
+        }
+        let (_, e, m, at) = longest.expect("a ring has edges");
+        // Right of B's own edges, w_B is 0 (B is a union), and its edges are not tested
+        // against each other.
+        let right = winding_right_of(&edges, e, m, edges[e].set == Set::A);
+        let start = [right[0] - at[0], right[1] - at[1]];
+        let mut w = start;
+        for (e, from, to, change) in pieces() {
+            let left = match edges[e].set {
+                Set::A => [w[0] + 1, w[1]],
+                Set::B => [w[0], w[1] + 1],
+            };
+            let cross = 0.5 * (from - origin).cross(to - origin);
+            let in_union = |w: [i32; 2]| (w[0] != 0) as i32;
+            let in_inter = |w: [i32; 2]| (w[0] != 0 && w[1] != 0) as i32;
+            union_a += cross * (in_union(left) - in_union(w)) as f64;
+            inter += cross * (in_inter(left) - in_inter(w)) as f64;
+            if let Some((set, d)) = change {
+                w[set as usize] += d;
+            }
+        }
+        if w != start {
+            return None;
+        }
+    }
+    Some((union_a, inter))
+}
+
+/// Winding numbers of sets A and B just right of edge `e` at its point `m` (B's left at 0 unless
+/// `count_b`): a ray from `m` along the axis direction nearest to the edge's right normal,
+/// counting the edges it crosses (all but `e`), +1 for each crossing it from right to left.
+fn winding_right_of(edges: &[Edge], e: usize, m: Point, count_b: bool) -> [i32; 2] {
+    let d = edges[e].b - edges[e].a;
+    // The right normal is (d.y, −d.x); `axis` is the nearest of ±x, ±y.
+    let (u, along_x) = if d.y.abs() >= d.x.abs() {
+        (kurbo::Vec2::new(d.y.signum(), 0.0), true)
+    } else {
+        (kurbo::Vec2::new(0.0, -d.x.signum()), false)
+    };
+    let ahead = m + u;
+    let mut w = [0i32; 2];
+    for (k, edge) in edges.iter().enumerate() {
+        if k == e || (!count_b && edge.set == Set::B) {
+            continue;
+        }
+        let (a, b) = (edge.a, edge.b);
+        // Cheap rejection: the edge must reach the ray's line and lie partly ahead of m.
+        let (ca, cb, la, lb, lm) = if along_x {
+            (a.y, b.y, a.x * u.x, b.x * u.x, m.x * u.x)
+        } else {
+            (a.x, b.x, a.y * u.y, b.y * u.y, m.y * u.y)
+        };
+        let cm = if along_x { m.y } else { m.x };
+        if ca.max(cb) < cm || ca.min(cb) > cm || la.max(lb) < lm {
+            continue;
+        }
+        let (sa, sb) = (orient(m, ahead, a), orient(m, ahead, b));
+        if (sa > 0.0) == (sb > 0.0) {
+            continue;
+        }
+        // a → b crosses the ray's line from its right (sa ≤ 0) to its left, or back.
+        let right_to_left = sb > 0.0;
+        let o = orient(a, b, m);
+        let is_ahead = if right_to_left { o > 0.0 } else { o < 0.0 };
+        if is_ahead {
+            w[edge.set as usize] += if right_to_left { 1 } else { -1 };
+        }
+    }
+    w
+}
+
+/// Exact orientation of c against the line a → b: positive to its left.
+fn orient(a: Point, b: Point, c: Point) -> f64 {
+    let p = |q: Point| robust::Coord { x: q.x, y: q.y };
+    robust::orient2d(p(a), p(b), p(c))
+}
+
+/// The offset a vertex with the key `key` is moved by: a hash of it (splitmix64), at most
+/// [`JITTER`] a side.
+fn jitter(key: u64) -> kurbo::Vec2 {
+    let mut z = key.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    let unit = |bits: u64| (bits as f64 / (1u64 << 32) as f64) * 2.0 - 1.0;
+    kurbo::Vec2::new(unit(z >> 32), unit(z & 0xFFFF_FFFF)) * JITTER
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::{filled_area, intersection_area};
+
+    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
+        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+            .map(|(x, y)| Point::new(x, y))
+            .to_vec()
+    }
+
+    fn check(a: &[Polygon], b: &[Polygon]) {
+        let (u, i) = union_and_intersection(a, b).expect("consistent");
+        let (u0, i0) = (filled_area(a), intersection_area(a, b));
+        // The overlay rounds to its integer grid; the jitter moves each edge by up to
+        // JITTER·√2 sideways.
+        let perimeter: f64 = a
+            .iter()
+            .chain(b)
+            .map(|r| (0..r.len()).map(|k| (r[(k + 1) % r.len()] - r[k]).hypot()).sum::<f64>())
+            .sum();
+        let tol = 1e-6 * (1.0 + u0) + 2.0 * JITTER * perimeter;
+        assert!((u - u0).abs() < tol, "union {u} against the overlay's {u0}");
+        assert!((i - i0).abs() < tol, "intersection {i} against the overlay's {i0}");
+    }
+
+    /// Cases in special position, which the jitter must resolve: shared edges and vertices,
+    /// identical polygons, a polygon touching the other's boundary from inside, a hole, a
+    /// clockwise (negative) ring, a bow-tie crossing itself.
+    #[test]
+    fn special_positions_agree_with_the_overlay() {
+        let sq = rect(0.0, 0.0, 10.0, 10.0);
+        let mut hole = rect(3.0, 3.0, 7.0, 7.0);
+        hole.reverse();
+        let cases: Vec<(Vec<Polygon>, Vec<Polygon>)> = vec![
+            (vec![sq.clone()], vec![sq.clone()]),
+            (vec![sq.clone(), sq.clone()], vec![rect(5.0, 0.0, 15.0, 10.0)]),
+            (vec![rect(0.0, 0.0, 5.0, 10.0), rect(5.0, 0.0, 10.0, 10.0)], vec![sq.clone()]),
+            (vec![rect(0.0, 0.0, 5.0, 5.0)], vec![sq.clone(), hole.clone()]),
+            (vec![rect(2.0, 2.0, 8.0, 8.0)], vec![sq.clone(), hole.clone()]),
+            (vec![rect(3.0, 3.0, 7.0, 7.0)], vec![sq.clone(), hole.clone()]),
+            (vec![rect(10.0, 0.0, 20.0, 10.0)], vec![sq.clone()]),
+            (vec![rect(10.0, 10.0, 20.0, 20.0)], vec![sq.clone()]),
+            (vec![hole.clone()], vec![sq.clone()]),
+            (
+                vec![[(0.0, 0.0), (10.0, 10.0), (10.0, 0.0), (0.0, 10.0)]
+                    .map(|(x, y)| Point::new(x, y))
+                    .to_vec()],
+                vec![rect(0.0, 0.0, 10.0, 5.0)],
+            ),
+            (vec![], vec![sq.clone()]),
+            (vec![sq.clone()], vec![]),
+        ];
+        for (a, b) in &cases {
+            check(a, b);
+        }
+    }
+
+    /// Random polygons on a coarse grid, so that vertices, edges and whole sides often coincide,
+    /// several of them overlapping and crossing themselves (the region the union of such),
+    /// against the overlay.
+    #[test]
+    fn random_polygons_agree_with_the_overlay() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = move |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        };
+        for _ in 0..300 {
+            let mut poly = |rings: u64| -> Vec<Polygon> {
+                (0..1 + next(rings))
+                    .map(|_| {
+                        (0..3 + next(6))
+                            .map(|_| Point::new(next(9) as f64 * 10.0, next(9) as f64 * 10.0))
+                            .collect()
+                    })
+                    .collect()
+            };
+            let a = poly(4);
+            let b = crate::geometry::union(&poly(3));
+            check(&a, &b);
+        }
+    }
+}
