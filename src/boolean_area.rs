@@ -293,13 +293,7 @@ fn jitter(key: u64) -> kurbo::Vec2 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{filled_area, intersection_area};
-
-    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
-        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-            .map(|(x, y)| Point::new(x, y))
-            .to_vec()
-    }
+    use crate::geometry::{filled_area, intersection_area, rect};
 
     fn check(a: &[Polygon], b: &[Polygon]) {
         let (u, i) = union_and_intersection(a, b).expect("consistent");

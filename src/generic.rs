@@ -176,15 +176,7 @@ fn best_cyclic_start(a: &[Point], b: Vec<Point>) -> Vec<Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
-        vec![
-            Point::new(x0, y0),
-            Point::new(x1, y0),
-            Point::new(x1, y1),
-            Point::new(x0, y1),
-        ]
-    }
+    use crate::geometry::rect;
 
     #[test]
     fn corners_are_kept_and_counts_are_exact() {

@@ -412,18 +412,18 @@ pub fn path_iou(a: &BezPath, b: &BezPath, tolerance: f64) -> f64 {
     iou(&flatten(a, tolerance), &flatten(b, tolerance))
 }
 
+/// The axis-aligned rectangle from (x0, y0) to (x1, y1), counter-clockwise from its first
+/// corner: the shape most tests are built from.
+#[cfg(test)]
+pub(crate) fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
+    [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        .map(|(x, y)| Point::new(x, y))
+        .to_vec()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
-        vec![
-            Point::new(x0, y0),
-            Point::new(x1, y0),
-            Point::new(x1, y1),
-            Point::new(x0, y1),
-        ]
-    }
 
     #[test]
     fn areas_and_orientation() {

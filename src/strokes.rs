@@ -1822,13 +1822,8 @@ fn register_and_fit(
 mod tests {
     use super::*;
     use crate::geometry::iou;
+    use crate::geometry::rect as square;
     use crate::template::StrokeTemplate;
-
-    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
-        [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-            .map(|(x, y)| Point::new(x, y))
-            .to_vec()
-    }
 
     /// A template of one stroke per polygon, each triangulated, for the steps that read the
     /// template's triangles.
