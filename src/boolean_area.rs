@@ -26,7 +26,7 @@
 //! (which would mean a decision was inconsistent) makes the result `None`, and callers fall back
 //! to an overlay.
 
-use crate::geometry::Polygon;
+use crate::geometry::{signed_area, Polygon};
 use kurbo::Point;
 
 /// The largest offset a vertex is moved by before its areas are measured (template units).
@@ -46,14 +46,31 @@ struct Edge {
     ring: u32,
 }
 
+/// What [`measure`] finds.
+pub struct Measure {
+    /// The area of `a`'s union (non-zero fill).
+    pub union_a: f64,
+    /// The area of its intersection with the region `b`.
+    pub inter: f64,
+    /// If asked for, the parts of `b` that `a` leaves uncovered, as shapes (an outer contour
+    /// counter-clockwise, then its holes clockwise).
+    pub gaps: Vec<Vec<Polygon>>,
+}
+
 /// Areas of `a`'s union (non-zero fill) and of its intersection with the region `b`, in that
 /// order. `b` must be a union already, as [`crate::geometry::union`] makes it and
 /// [`crate::outline::Outline`] holds a glyph: contours that neither cross nor overlap, holes
 /// reversed, so that every edge of `b` has the region on its left and nothing on its right.
 /// Then `b`'s edges need not be tested against each other, nor its winding followed along
-/// them. `None` if the walk found its crossing decisions
-/// inconsistent (see the module's documentation).
+/// them. `None` if the walk found its crossing decisions inconsistent (see the module's
+/// documentation).
 pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)> {
+    measure(a, b, false).map(|m| (m.union_a, m.inter))
+}
+
+/// As [`union_and_intersection`], and if `gaps`, also the parts of `b` that `a` does not cover,
+/// linked up from the same pieces (the gap's boundary is where w_A = 0 ∧ w_B ≠ 0 changes).
+pub fn measure(a: &[Polygon], b: &[Polygon], gaps: bool) -> Option<Measure> {
     let mut edges: Vec<Edge> = Vec::new();
     // Each ring's edges, in order, as a range of `edges`.
     let mut rings: Vec<std::ops::Range<usize>> = Vec::new();
@@ -87,7 +104,11 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
         }
     }
     if edges.is_empty() {
-        return Some((0.0, 0.0));
+        return Some(Measure {
+            union_a: 0.0,
+            inter: 0.0,
+            gaps: Vec::new(),
+        });
     }
     let adjacent = |i: usize, j: usize| {
         let (ei, ej) = (&edges[i], &edges[j]);
@@ -120,8 +141,12 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
         .map(|(k, e)| (min_x(e), k as u32))
         .collect();
     order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-    let mut crossings: Vec<(u32, f64, Point, Set, i32)> = Vec::new();
-    let mut active: [Vec<u32>; 2] = [Vec::new(), Vec::new()];
+    // (edge, parameter, point, set crossed, winding change, node): the node names the crossing
+    // point, the same for both edges, so that the gaps' contours can be linked up there.
+    let mut crossings: Vec<(u32, f64, Point, Set, i32, u32)> = Vec::new();
+    // The edges of each set whose x-range reaches the sweep, with that range's end and their
+    // y-range, kept beside the index so that most pairs are rejected without reading the edge.
+    let mut active: [Vec<(f64, f64, f64, u32)>; 2] = [Vec::new(), Vec::new()];
     for &(x, i) in &order {
         let ei = &edges[i as usize];
         let (y0, y1) = (ei.a.y.min(ei.b.y), ei.a.y.max(ei.b.y));
@@ -130,12 +155,12 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
                 continue;
             }
             let list = &mut active[set as usize];
-            list.retain(|&j| max_x(&edges[j as usize]) >= x);
-            for &j in list.iter() {
-                let ej = &edges[j as usize];
-                if ej.a.y.max(ej.b.y) < y0 || ej.a.y.min(ej.b.y) > y1 {
+            list.retain(|&(end, ..)| end >= x);
+            for &(_, jy0, jy1, j) in list.iter() {
+                if jy1 < y0 || jy0 > y1 {
                     continue;
                 }
+                let ej = &edges[j as usize];
                 let (o1, o2) = (orient(ei.a, ei.b, ej.a), orient(ei.a, ei.b, ej.b));
                 if (o1 > 0.0) == (o2 > 0.0) {
                     continue;
@@ -154,11 +179,12 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
                 let tj = ((p - ej.a).dot(dj) / dj.hypot2()).clamp(0.0, 1.0);
                 // Walking along i across j: from j's right to its left (+1) when j comes from
                 // i's left, since then j points to i's right.
-                crossings.push((i, ti, p, ej.set, if o1 > 0.0 { 1 } else { -1 }));
-                crossings.push((j, tj, p, ei.set, if o3 > 0.0 { 1 } else { -1 }));
+                let node = (edges.len() + crossings.len() / 2) as u32;
+                crossings.push((i, ti, p, ej.set, if o1 > 0.0 { 1 } else { -1 }, node));
+                crossings.push((j, tj, p, ei.set, if o3 > 0.0 { 1 } else { -1 }, node));
             }
         }
-        active[ei.set as usize].push(i);
+        active[ei.set as usize].push((max_x(ei), y0, y1, i));
     }
     crossings.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
     // Each edge's crossings, as a range of `crossings`.
@@ -172,20 +198,24 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
 
     let origin = edges[0].a;
     let (mut union_a, mut inter) = (0.0, 0.0);
+    // The gaps' boundary pieces, directed with the gap on their left: (from, start node, end
+    // node); a ring vertex is the node numbered by the edge it ends.
+    let mut gap_pieces: Vec<(Point, u32, u32)> = Vec::new();
     for ring in &rings {
-        // The ring's pieces in order, each with its edge, its ends and the winding change met at
-        // its end.
+        // The ring's pieces in order, each with its edge, its ends, the winding change met at
+        // its end and its two nodes.
         let pieces = || {
             ring.clone().flat_map(|e| {
                 let edge = &edges[e];
+                let before = (if e == ring.start { ring.end - 1 } else { e - 1 }) as u32;
                 let ends = crossings[first[e]..first[e + 1]]
                     .iter()
-                    .map(|c| (c.2, Some((c.3, c.4))))
-                    .chain(std::iter::once((edge.b, None)));
-                let mut from = edge.a;
-                ends.map(move |(to, change)| {
-                    let piece = (e, from, to, change);
-                    from = to;
+                    .map(|c| (c.2, Some((c.3, c.4)), c.5))
+                    .chain(std::iter::once((edge.b, None, e as u32)));
+                let (mut from, mut from_node) = (edge.a, before);
+                ends.map(move |(to, change, to_node)| {
+                    let piece = (e, from, to, change, from_node, to_node);
+                    (from, from_node) = (to, to_node);
                     piece
                 })
             })
@@ -194,7 +224,7 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
         // how precisely the crossings are placed along it.
         let mut w = [0i32; 2];
         let mut longest: Option<(f64, usize, Point, [i32; 2])> = None;
-        for (e, from, to, change) in pieces() {
+        for (e, from, to, change, ..) in pieces() {
             let len = (to - from).hypot2();
             if longest.is_none_or(|l| len > l.0) {
                 longest = Some((len, e, from.midpoint(to), w));
@@ -209,7 +239,7 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
         let right = winding_right_of(&edges, e, m, edges[e].set == Set::A);
         let start = [right[0] - at[0], right[1] - at[1]];
         let mut w = start;
-        for (e, from, to, change) in pieces() {
+        for (e, from, to, change, from_node, to_node) in pieces() {
             let left = match edges[e].set {
                 Set::A => [w[0] + 1, w[1]],
                 Set::B => [w[0], w[1] + 1],
@@ -219,6 +249,14 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
             let in_inter = |w: [i32; 2]| (w[0] != 0 && w[1] != 0) as i32;
             union_a += cross * (in_union(left) - in_union(w)) as f64;
             inter += cross * (in_inter(left) - in_inter(w)) as f64;
+            if gaps {
+                let in_gap = |w: [i32; 2]| w[0] == 0 && w[1] != 0;
+                match (in_gap(left), in_gap(w)) {
+                    (true, false) => gap_pieces.push((from, from_node, to_node)),
+                    (false, true) => gap_pieces.push((to, to_node, from_node)),
+                    _ => {}
+                }
+            }
             if let Some((set, d)) = change {
                 w[set as usize] += d;
             }
@@ -227,7 +265,73 @@ pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)
             return None;
         }
     }
-    Some((union_a, inter))
+    let gaps = if gaps {
+        link_gaps(gap_pieces)?
+    } else {
+        Vec::new()
+    };
+    Some(Measure {
+        union_a,
+        inter,
+        gaps,
+    })
+}
+
+/// The gaps' contours from their boundary pieces (each directed with the gap on its left, and
+/// named by the nodes it runs between): each piece is followed by one that starts where it
+/// ends, until the contour closes; then every hole (a clockwise contour) goes with the smallest
+/// counter-clockwise contour around it. `None` if a contour does not close.
+fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
+    let mut by_start: Vec<u32> = (0..pieces.len() as u32).collect();
+    by_start.sort_unstable_by_key(|&k| pieces[k as usize].1);
+    let starting_at = |node: u32| {
+        let lo = by_start.partition_point(|&k| pieces[k as usize].1 < node);
+        let hi = by_start.partition_point(|&k| pieces[k as usize].1 <= node);
+        &by_start[lo..hi]
+    };
+    let mut used = vec![false; pieces.len()];
+    let mut contours: Vec<Polygon> = Vec::new();
+    for k in 0..pieces.len() {
+        if used[k] {
+            continue;
+        }
+        let mut contour = Vec::new();
+        let mut cur = k;
+        loop {
+            used[cur] = true;
+            contour.push(pieces[cur].0);
+            let end = pieces[cur].2;
+            if end == pieces[k].1 && starting_at(end).iter().all(|&n| used[n as usize]) {
+                break;
+            }
+            cur = *starting_at(end).iter().find(|&&n| !used[n as usize])? as usize;
+        }
+        contours.push(contour);
+    }
+    let area: Vec<f64> = contours.iter().map(|c| signed_area(c)).collect();
+    let mut shapes: Vec<Vec<Polygon>> = Vec::new();
+    let mut shape_of = vec![usize::MAX; contours.len()];
+    for (k, c) in contours.iter().enumerate() {
+        if area[k] > 0.0 {
+            shape_of[k] = shapes.len();
+            shapes.push(vec![c.clone()]);
+        }
+    }
+    for (k, c) in contours.iter().enumerate() {
+        if area[k] > 0.0 {
+            continue;
+        }
+        let probe = c[0].midpoint(c[1 % c.len()]);
+        let around = (0..contours.len())
+            .filter(|&o| {
+                area[o] > 0.0 && crate::triangulate::winding(&[&contours[o]], probe) != 0
+            })
+            .min_by(|&x, &y| area[x].total_cmp(&area[y]));
+        if let Some(o) = around {
+            shapes[shape_of[o]].push(c.clone());
+        }
+    }
+    Some(shapes)
 }
 
 /// Winding numbers of sets A and B just right of edge `e` at its point `m` (B's left at 0 unless
@@ -295,7 +399,9 @@ mod tests {
     use super::*;
     use crate::geometry::{filled_area, intersection_area, rect};
 
-    fn check(a: &[Polygon], b: &[Polygon]) {
+    /// Checks the areas (and the gaps' area, if they were linked up: returns whether they were)
+    /// against the overlay's.
+    fn check(a: &[Polygon], b: &[Polygon]) -> bool {
         let (u, i) = union_and_intersection(a, b).expect("consistent");
         let (u0, i0) = (filled_area(a), intersection_area(a, b));
         // The overlay rounds to its integer grid; the jitter moves each edge by up to
@@ -308,6 +414,15 @@ mod tests {
         let tol = 1e-6 * (1.0 + u0) + 2.0 * JITTER * perimeter;
         assert!((u - u0).abs() < tol, "union {u} against the overlay's {u0}");
         assert!((i - i0).abs() < tol, "intersection {i} against the overlay's {i0}");
+        // Linking the gaps' contours up can fail where crossings nearly coincide (then the
+        // caller's overlay gives them); where it succeeds, they are the region less the union.
+        let Some(m) = measure(a, b, true) else {
+            return false;
+        };
+        let gap_area: f64 = m.gaps.iter().flatten().map(|r| signed_area(r)).sum();
+        let expected = crate::geometry::net_area(b) - i0;
+        assert!((gap_area - expected).abs() < tol, "gaps {gap_area} against {expected}");
+        true
     }
 
     /// Cases in special position, which the jitter must resolve: shared edges and vertices,
@@ -338,8 +453,50 @@ mod tests {
             (vec![sq.clone()], vec![]),
         ];
         for (a, b) in &cases {
-            check(a, b);
+            assert!(check(a, b), "gaps linked up");
         }
+    }
+
+    /// The gaps are the region less the union: same area as the overlay's difference, every
+    /// point of a gap inside the region and outside every polygon, holes inside their outer
+    /// contour.
+    #[test]
+    fn gaps_are_the_region_less_the_union() {
+        let mut hole = rect(30.0, 30.0, 70.0, 70.0);
+        hole.reverse();
+        let region = vec![rect(0.0, 0.0, 100.0, 100.0), hole, rect(120.0, 0.0, 140.0, 50.0)];
+        // Two crossing bars, one covering a corner of the hole, an island in the middle of the
+        // right part of the region's square and a bar sharing the small rectangle's side.
+        let a = vec![
+            rect(0.0, 40.0, 100.0, 60.0),
+            rect(40.0, 0.0, 60.0, 100.0),
+            rect(10.0, 10.0, 20.0, 20.0),
+            rect(120.0, 0.0, 130.0, 50.0),
+        ];
+        let m = measure(&a, &region, true).expect("consistent");
+        let gap_area: f64 = m.gaps.iter().flatten().map(|r| signed_area(r)).sum();
+        let expected = crate::geometry::net_area(&region) - intersection_area(&a, &region);
+        assert!((gap_area - expected).abs() < 1e-4, "{gap_area} vs {expected}");
+        let with_hole = m.gaps.iter().filter(|g| g.len() == 2).count();
+        assert_eq!(with_hole, 1, "the island is a hole of the lower-left gap");
+        for g in &m.gaps {
+            assert!(signed_area(&g[0]) > 0.0 && g[1..].iter().all(|h| signed_area(h) < 0.0));
+            let rings: Vec<&[Point]> = g.iter().map(|r| r.as_slice()).collect();
+            for probe in [Point::new(5.0, 5.0), Point::new(25.0, 25.0), Point::new(135.0, 25.0)] {
+                if crate::triangulate::winding(&rings, probe) != 0 {
+                    assert!(a.iter().all(|p| crate::triangulate::winding(&[p], probe) == 0));
+                }
+            }
+        }
+        let gap_at = |p: Point| {
+            m.gaps.iter().any(|g| {
+                let rings: Vec<&[Point]> = g.iter().map(|r| r.as_slice()).collect();
+                crate::triangulate::winding(&rings, p) != 0
+            })
+        };
+        assert!(gap_at(Point::new(5.0, 5.0)) && gap_at(Point::new(135.0, 25.0)));
+        assert!(!gap_at(Point::new(15.0, 15.0)) && !gap_at(Point::new(50.0, 50.0)));
+        assert!(!gap_at(Point::new(65.0, 65.0)), "the hole is no gap");
     }
 
     /// Random polygons on a coarse grid, so that vertices, edges and whole sides often coincide,
@@ -354,6 +511,7 @@ mod tests {
             state ^= state << 17;
             state % n
         };
+        let mut linked = 0;
         for _ in 0..300 {
             let mut poly = |rings: u64| -> Vec<Polygon> {
                 (0..1 + next(rings))
@@ -366,7 +524,11 @@ mod tests {
             };
             let a = poly(4);
             let b = crate::geometry::union(&poly(3));
-            check(&a, &b);
+            linked += check(&a, &b) as usize;
         }
+        // On this grid three edges often cross at one point to within the jitter; a glyph's
+        // outline, whose vertices are not on a grid, needed the overlay once in 7068 covers
+        // (the first 1000 hanzi of four fonts).
+        assert!(linked >= 270, "gaps linked up in {linked} of 300 cases");
     }
 }

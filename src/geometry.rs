@@ -343,9 +343,10 @@ pub struct Cover {
 
 /// How the polygons `a` (filled with the non-zero rule, overlaps counted once) cover `region`,
 /// which is a union already: simple contours that neither overlap nor cross, holes reversed (as
-/// [`crate::outline::Outline`] holds a glyph). One overlay graph of the two, as they are (it
-/// counts the winding of each side apart), gives their intersection, the union of `a` and, if
-/// `gaps`, the region less `a`.
+/// [`crate::outline::Outline`] holds a glyph). [`crate::boolean_area::measure`] gives their
+/// intersection, the union of `a` and, if `gaps`, the region less `a`; only where it finds its
+/// crossings inconsistent does one overlay graph of the two (it counts the winding of each side
+/// apart) give them instead.
 pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     use i_overlay::core::extract::BooleanExtractionBuffer;
     use i_overlay::float::overlay::FloatOverlay;
@@ -373,13 +374,11 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
             (inter / uni).clamp(0.0, 1.0)
         }
     };
-    if !gaps {
-        if let Some((area_a, inter)) = crate::boolean_area::union_and_intersection(a, region) {
-            return Cover {
-                iou: iou_of(area_a, inter),
-                gaps: Vec::new(),
-            };
-        }
+    if let Some(m) = crate::boolean_area::measure(a, region, gaps) {
+        return Cover {
+            iou: iou_of(m.union_a, m.inter),
+            gaps: m.gaps,
+        };
     }
     let (subj, clip) = (to_rings(region), to_rings(a));
     let mut overlay = FloatOverlay::with_subj_and_clip(&subj, &clip);
