@@ -1,12 +1,14 @@
-//! Exact areas of boolean combinations of two polygon sets, without building the result's
-//! contours: what the reconstruction IoU and the "outside the glyph" checks need, at a fraction
-//! of an overlay's cost.
+//! Exact areas of boolean combinations of two polygon sets, and the parts of a region a set
+//! leaves uncovered, without a polygon overlay: what the reconstruction IoU, the gaps that
+//! `fill_gaps` fills and the "outside the glyph" checks need, at a fraction of an overlay's
+//! cost.
 //!
 //! By Green's theorem a region's area is ½∮ (x dy − y dx) over its boundary. The boundary of a
 //! region defined by the winding numbers of the two sets — {w_A ≠ 0} for A's union (non-zero
-//! fill), {w_A ≠ 0 ∧ w_B ≠ 0} for the intersection — is made of the pieces of the input edges,
-//! split where edges cross, across which that predicate changes. So each piece P→Q adds
-//! ½·cross(P, Q)·([f(left)] − [f(right)]) and no contour is ever linked up.
+//! fill), {w_A ≠ 0 ∧ w_B ≠ 0} for the intersection, {w_A = 0 ∧ w_B ≠ 0} for the gaps — is made
+//! of the pieces of the input edges, split where edges cross, across which that predicate
+//! changes. So each piece P→Q adds ½·cross(P, Q)·([f(left)] − [f(right)]) to the area; the
+//! gaps' pieces are linked into contours at the points where they meet.
 //!
 //! The winding numbers beside every piece come from walking each ring in order: just right of
 //! an edge they change by ±1 where it crosses another edge (the crossed edge's set, by the side
@@ -21,10 +23,11 @@
 //! so every vertex is first moved by its own deterministic offset of at most [`JITTER`] units.
 //! That changes an area by about the perimeter times the offset (below 1e-9 of a glyph's area).
 //! Where two edges cross, both are split at one computed point, so that the two sides of a
-//! sliver (edges crossing at a shallow angle) cancel. Crossings are decided with exact orientation predicates (`robust`), so the decisions agree
-//! with each other; a ring whose winding numbers do not come back to their start when it closes
-//! (which would mean a decision was inconsistent) makes the result `None`, and callers fall back
-//! to an overlay.
+//! sliver (edges crossing at a shallow angle) cancel. Crossings are decided with exact
+//! orientation predicates (`robust`), so the decisions agree with each other. A ring whose
+//! winding numbers do not come back to their start when it closes, or a gap contour that does
+//! not close (crossings that nearly coincide, ordered differently along two edges), makes the
+//! result `None`, and callers fall back to an overlay.
 
 use crate::geometry::{signed_area, Polygon};
 use kurbo::Point;
@@ -121,9 +124,8 @@ pub fn measure(a: &[Polygon], b: &[Polygon], gaps: bool) -> Option<Measure> {
         (ki + 1) % n == kj || (kj + 1) % n == ki
     };
 
-    // Every crossing, as (edge, parameter along it, set of the edge crossed, winding change):
-    // a sweep in x, each edge tested against the earlier edges whose x-range it meets. Only B's
-    // edges within A's bounding box can cross A's.
+    // Every crossing, from a sweep in x: each edge is tested against the earlier edges whose
+    // x-range it meets. Only B's edges within A's bounding box can cross A's.
     let min_x = |e: &Edge| e.a.x.min(e.b.x);
     let max_x = |e: &Edge| e.a.x.max(e.b.x);
     let (ax0, ay0, ax1, ay1) =
@@ -323,9 +325,7 @@ fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
         }
         let probe = c[0].midpoint(c[1 % c.len()]);
         let around = (0..contours.len())
-            .filter(|&o| {
-                area[o] > 0.0 && crate::triangulate::winding(&[&contours[o]], probe) != 0
-            })
+            .filter(|&o| area[o] > 0.0 && crate::triangulate::winding(&[&contours[o]], probe) != 0)
             .min_by(|&x, &y| area[x].total_cmp(&area[y]));
         if let Some(o) = around {
             shapes[shape_of[o]].push(c.clone());
@@ -409,11 +409,18 @@ mod tests {
         let perimeter: f64 = a
             .iter()
             .chain(b)
-            .map(|r| (0..r.len()).map(|k| (r[(k + 1) % r.len()] - r[k]).hypot()).sum::<f64>())
+            .map(|r| {
+                (0..r.len())
+                    .map(|k| (r[(k + 1) % r.len()] - r[k]).hypot())
+                    .sum::<f64>()
+            })
             .sum();
         let tol = 1e-6 * (1.0 + u0) + 2.0 * JITTER * perimeter;
         assert!((u - u0).abs() < tol, "union {u} against the overlay's {u0}");
-        assert!((i - i0).abs() < tol, "intersection {i} against the overlay's {i0}");
+        assert!(
+            (i - i0).abs() < tol,
+            "intersection {i} against the overlay's {i0}"
+        );
         // Linking the gaps' contours up can fail where crossings nearly coincide (then the
         // caller's overlay gives them); where it succeeds, they are the region less the union.
         let Some(m) = measure(a, b, true) else {
@@ -421,7 +428,10 @@ mod tests {
         };
         let gap_area: f64 = m.gaps.iter().flatten().map(|r| signed_area(r)).sum();
         let expected = crate::geometry::net_area(b) - i0;
-        assert!((gap_area - expected).abs() < tol, "gaps {gap_area} against {expected}");
+        assert!(
+            (gap_area - expected).abs() < tol,
+            "gaps {gap_area} against {expected}"
+        );
         true
     }
 
@@ -435,11 +445,26 @@ mod tests {
         hole.reverse();
         let cases: Vec<(Vec<Polygon>, Vec<Polygon>)> = vec![
             (vec![sq.clone()], vec![sq.clone()]),
-            (vec![sq.clone(), sq.clone()], vec![rect(5.0, 0.0, 15.0, 10.0)]),
-            (vec![rect(0.0, 0.0, 5.0, 10.0), rect(5.0, 0.0, 10.0, 10.0)], vec![sq.clone()]),
-            (vec![rect(0.0, 0.0, 5.0, 5.0)], vec![sq.clone(), hole.clone()]),
-            (vec![rect(2.0, 2.0, 8.0, 8.0)], vec![sq.clone(), hole.clone()]),
-            (vec![rect(3.0, 3.0, 7.0, 7.0)], vec![sq.clone(), hole.clone()]),
+            (
+                vec![sq.clone(), sq.clone()],
+                vec![rect(5.0, 0.0, 15.0, 10.0)],
+            ),
+            (
+                vec![rect(0.0, 0.0, 5.0, 10.0), rect(5.0, 0.0, 10.0, 10.0)],
+                vec![sq.clone()],
+            ),
+            (
+                vec![rect(0.0, 0.0, 5.0, 5.0)],
+                vec![sq.clone(), hole.clone()],
+            ),
+            (
+                vec![rect(2.0, 2.0, 8.0, 8.0)],
+                vec![sq.clone(), hole.clone()],
+            ),
+            (
+                vec![rect(3.0, 3.0, 7.0, 7.0)],
+                vec![sq.clone(), hole.clone()],
+            ),
             (vec![rect(10.0, 0.0, 20.0, 10.0)], vec![sq.clone()]),
             (vec![rect(10.0, 10.0, 20.0, 20.0)], vec![sq.clone()]),
             (vec![hole.clone()], vec![sq.clone()]),
@@ -464,7 +489,11 @@ mod tests {
     fn gaps_are_the_region_less_the_union() {
         let mut hole = rect(30.0, 30.0, 70.0, 70.0);
         hole.reverse();
-        let region = vec![rect(0.0, 0.0, 100.0, 100.0), hole, rect(120.0, 0.0, 140.0, 50.0)];
+        let region = vec![
+            rect(0.0, 0.0, 100.0, 100.0),
+            hole,
+            rect(120.0, 0.0, 140.0, 50.0),
+        ];
         // Two crossing bars, one covering a corner of the hole, an island in the middle of the
         // right part of the region's square and a bar sharing the small rectangle's side.
         let a = vec![
@@ -476,15 +505,24 @@ mod tests {
         let m = measure(&a, &region, true).expect("consistent");
         let gap_area: f64 = m.gaps.iter().flatten().map(|r| signed_area(r)).sum();
         let expected = crate::geometry::net_area(&region) - intersection_area(&a, &region);
-        assert!((gap_area - expected).abs() < 1e-4, "{gap_area} vs {expected}");
+        assert!(
+            (gap_area - expected).abs() < 1e-4,
+            "{gap_area} vs {expected}"
+        );
         let with_hole = m.gaps.iter().filter(|g| g.len() == 2).count();
         assert_eq!(with_hole, 1, "the island is a hole of the lower-left gap");
         for g in &m.gaps {
             assert!(signed_area(&g[0]) > 0.0 && g[1..].iter().all(|h| signed_area(h) < 0.0));
             let rings: Vec<&[Point]> = g.iter().map(|r| r.as_slice()).collect();
-            for probe in [Point::new(5.0, 5.0), Point::new(25.0, 25.0), Point::new(135.0, 25.0)] {
+            for probe in [
+                Point::new(5.0, 5.0),
+                Point::new(25.0, 25.0),
+                Point::new(135.0, 25.0),
+            ] {
                 if crate::triangulate::winding(&rings, probe) != 0 {
-                    assert!(a.iter().all(|p| crate::triangulate::winding(&[p], probe) == 0));
+                    assert!(a
+                        .iter()
+                        .all(|p| crate::triangulate::winding(&[p], probe) == 0));
                 }
             }
         }

@@ -1701,7 +1701,7 @@ fn register_and_fit(
         // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
         // with much of its area outside has snapped across a counter or onto another stroke.
         // The same candidate is often judged twice (when chosen, and again below); the last
-        // few verdicts are kept, since the overlay behind them is the costly part.
+        // few verdicts are kept, since the area measure behind them is the costly part.
         let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
         let ok = |p: &[Point]| {
             if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
@@ -1797,7 +1797,8 @@ fn register_and_fit(
         strokes.push(out);
     }
     take_corners(&mut strokes, outline);
-    // The gaps and the IoU come from one overlay; it is made again only if a stroke grew.
+    // The gaps and the IoU come from one measure of the strokes against the glyph; it is made
+    // again (the IoU alone) only if a stroke grew.
     let before = cover(&outline.contours, &strokes, true);
     let fidelity = if fill_gaps(&mut strokes, template, outline, before.gaps) {
         cover(&outline.contours, &strokes, false).iou
