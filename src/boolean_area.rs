@@ -487,15 +487,9 @@ mod tests {
     /// contour.
     #[test]
     fn gaps_are_the_region_less_the_union() {
-        let mut hole = rect(30.0, 30.0, 70.0, 70.0);
-        hole.reverse();
-        let region = vec![
-            rect(0.0, 0.0, 100.0, 100.0),
-            hole,
-            rect(120.0, 0.0, 140.0, 50.0),
-        ];
-        // Two crossing bars, one covering a corner of the hole, an island in the middle of the
-        // right part of the region's square and a bar sharing the small rectangle's side.
+        let region = crate::geometry::test_region();
+        // Two crossing bars over the square and its hole, an island in the square's lower left
+        // and a bar sharing the separate bar's left side.
         let a = vec![
             rect(0.0, 40.0, 100.0, 60.0),
             rect(40.0, 0.0, 60.0, 100.0),
@@ -534,7 +528,8 @@ mod tests {
         };
         assert!(gap_at(Point::new(5.0, 5.0)) && gap_at(Point::new(135.0, 25.0)));
         assert!(!gap_at(Point::new(15.0, 15.0)) && !gap_at(Point::new(50.0, 50.0)));
-        assert!(!gap_at(Point::new(65.0, 65.0)), "the hole is no gap");
+        assert!(gap_at(Point::new(65.0, 75.0)), "above the hole");
+        assert!(!gap_at(Point::new(65.0, 35.0)), "the hole is no gap");
     }
 
     /// Random polygons on a coarse grid, so that vertices, edges and whole sides often coincide,

@@ -420,6 +420,19 @@ pub(crate) fn rect(x0: f64, y0: f64, x1: f64, y1: f64) -> Polygon {
         .to_vec()
 }
 
+/// A region as the area tests use it: a square (0..100 × 0..90) with a hole (30..70 × 30..60),
+/// and apart from it a bar (120..140 × 0..40).
+#[cfg(test)]
+pub(crate) fn test_region() -> Vec<Polygon> {
+    let mut hole = rect(30.0, 30.0, 70.0, 60.0);
+    hole.reverse();
+    vec![
+        rect(0.0, 0.0, 100.0, 90.0),
+        hole,
+        rect(120.0, 0.0, 140.0, 40.0),
+    ]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -460,13 +473,7 @@ mod tests {
     /// a hole, inside it, over the hole and outside it.
     #[test]
     fn a_triangle_overlap_is_the_overlay_overlap() {
-        let mut hole = rect(30.0, 30.0, 70.0, 60.0);
-        hole.reverse();
-        let region = vec![
-            rect(0.0, 0.0, 100.0, 90.0),
-            hole,
-            rect(120.0, 0.0, 140.0, 40.0),
-        ];
+        let region = test_region();
         let mut seed = 3u64;
         let mut rand = || {
             seed = seed
