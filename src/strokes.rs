@@ -26,6 +26,7 @@ use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
 use crate::template_build::{is_simple, stays_simple};
+use crate::triangulate::Banded;
 use kurbo::{Point, Vec2};
 
 /// Outline sample spacing for cutting and snapping.
@@ -544,18 +545,17 @@ impl EdgeGrid {
 /// The polygon with every vertex that lies outside the glyph moved to the nearest outline sample.
 fn clamp_inside(
     poly: &[Point],
-    outline: &Outline,
+    glyph: &Banded,
     grid: &SampleGrid,
     samples: &Samples,
 ) -> Vec<Point> {
-    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
     poly.iter()
         .map(|&p| {
             let Some(q) = grid.nearest(samples, p) else {
                 return p;
             };
             // On the outline already (within a unit), or inside: stays.
-            if (q - p).hypot2() < 1.0 || crate::triangulate::winding(&rings, p) != 0 {
+            if (q - p).hypot2() < 1.0 || glyph.winding(p) != 0 {
                 p
             } else {
                 q
@@ -579,7 +579,7 @@ const PUSH_ANGLE: f64 = 25.0;
 fn push_out(
     poly: &[Point],
     visible: &[bool],
-    rings: &[&[Point]],
+    glyph: &Banded,
     grid: &SampleGrid,
     samples: &Samples,
 ) -> Vec<Point> {
@@ -597,7 +597,7 @@ fn push_out(
                     return p;
                 }
             }
-            if crate::triangulate::winding(rings, p) == 0 {
+            if glyph.winding(p) == 0 {
                 return p;
             }
             let mut best: Option<(f64, Point)> = None;
@@ -1116,7 +1116,7 @@ fn fit_run(
     samples: &Samples,
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
     claim: &dyn Fn(usize) -> Claim,
-    rings: &[&[Point]],
+    glyph: &Banded,
     stop_tails: bool,
     out: &mut [Point],
 ) -> bool {
@@ -1259,7 +1259,7 @@ fn fit_run(
     let inside = |a: Point, b: Point| {
         [0.25, 0.5, 0.75]
             .iter()
-            .filter(|&&f| crate::triangulate::winding(rings, a.lerp(b, f)) == 0)
+            .filter(|&&f| glyph.winding(a.lerp(b, f)) == 0)
             .count()
             < 2
     };
@@ -1440,11 +1440,11 @@ fn sweep(
     median: &[Point],
     visible: &[bool],
     outline: &Outline,
+    glyph: &Banded,
 ) -> Option<Vec<Point>> {
     if median.is_empty() {
         return None;
     }
-    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
     let rays: Vec<(Point, Vec2, f64, Option<f64>)> = carried
         .iter()
         .zip(visible)
@@ -1455,7 +1455,7 @@ fn sweep(
                 return (m, Vec2::ZERO, 0.0, None);
             }
             let u = (p - m) / d;
-            let hit = if vis && crate::triangulate::winding(&rings, m) != 0 {
+            let hit = if vis && glyph.winding(m) != 0 {
                 ray_to_boundary(&outline.contours, m, u)
             } else {
                 None
@@ -1615,6 +1615,8 @@ fn register_and_fit(
 
     let grid = SampleGrid::new(&samples, 16.0);
     let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+    // Whether a point is inside the glyph is asked for every stroke vertex, several times.
+    let glyph = Banded::new(&rings, 8.0);
     // 3. Register each stroke to its part of the outline.
     let mut strokes = Vec::with_capacity(template.strokes.len());
     for (s, st) in template.strokes.iter().enumerate() {
@@ -1674,7 +1676,7 @@ fn register_and_fit(
                         &samples,
                         &snap,
                         &claim,
-                        &rings,
+                        &glyph,
                         stop_tails,
                         &mut o,
                     );
@@ -1717,7 +1719,7 @@ fn register_and_fit(
             cache.push((p.to_vec(), v));
             v
         };
-        let in_glyph = |p: Point| crate::triangulate::winding(&rings, p) != 0;
+        let in_glyph = |p: Point| glyph.winding(p) != 0;
         let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
             let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
             if ok(&followed) {
@@ -1767,7 +1769,7 @@ fn register_and_fit(
         // What stands in for a failed fit: the median swept with the glyph's width, or failing
         // that the carried template stroke.
         let stand_in = || {
-            sweep(c, &medians[s], &st.visible, outline)
+            sweep(c, &medians[s], &st.visible, outline, &glyph)
                 .filter(|p| ok(p))
                 .unwrap_or_else(|| c.clone())
         };
@@ -1781,13 +1783,13 @@ fn register_and_fit(
         }
         // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
         // point hidden in the template's font but exposed in this one) moves onto the outline.
-        let clamped = clamp_inside(&out, outline, &grid, &samples);
+        let clamped = clamp_inside(&out, &glyph, &grid, &samples);
         if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
             out = clamped;
         }
         // Where this font's stroke is longer or wider than the template's, its end or corner
         // goes out to the outline.
-        let pushed = push_out(&out, &st.visible, &rings, &grid, &samples);
+        let pushed = push_out(&out, &st.visible, &glyph, &grid, &samples);
         if pushed != out && ok(&pushed) {
             out = pushed;
         }
@@ -1892,7 +1894,7 @@ mod tests {
             &samples,
             &snap,
             &claim,
-            &rings,
+            &Banded::new(&rings, 8.0),
             stop_tails,
             &mut out,
         );

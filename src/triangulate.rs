@@ -32,23 +32,78 @@ impl HasPosition for Vertex {
 
 /// Winding number of closed rings around `p`.
 pub fn winding(rings: &[&[Point]], p: Point) -> i32 {
-    let mut w = 0;
-    for ring in rings {
-        let n = ring.len();
-        for i in 0..n {
-            let a = ring[i];
-            let b = ring[(i + 1) % n];
-            let cross = (b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y);
-            if a.y <= p.y {
-                if b.y > p.y && cross > 0.0 {
-                    w += 1;
+    rings
+        .iter()
+        .map(|ring| {
+            let n = ring.len();
+            (0..n)
+                .map(|i| crossing(ring[i], ring[(i + 1) % n], p))
+                .sum::<i32>()
+        })
+        .sum()
+}
+
+/// What the edge a → b adds to the winding number around `p`: ±1 where it crosses the
+/// horizontal ray from `p` to the right (upwards +1), the lower end counted, the upper not.
+fn crossing(a: Point, b: Point, p: Point) -> i32 {
+    let cross = (b.x - a.x) * (p.y - a.y) - (p.x - a.x) * (b.y - a.y);
+    if a.y <= p.y {
+        (b.y > p.y && cross > 0.0) as i32
+    } else {
+        -((b.y <= p.y && cross < 0.0) as i32)
+    }
+}
+
+/// Closed rings with their edges sorted into horizontal bands, for many winding-number queries
+/// against the same rings (a glyph's outline, asked about every stroke vertex): a query reads
+/// only the edges whose y-range meets its band, the only ones [`winding`] counts, so it gives
+/// the same number.
+pub struct Banded {
+    y0: f64,
+    height: f64,
+    bands: Vec<Vec<(Point, Point)>>,
+}
+
+impl Banded {
+    /// The rings' edges in bands `height` units tall.
+    pub fn new(rings: &[&[Point]], height: f64) -> Banded {
+        let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
+        for p in rings.iter().flat_map(|r| r.iter()) {
+            (y0, y1) = (y0.min(p.y), y1.max(p.y));
+        }
+        if !(y0 <= y1) {
+            return Banded {
+                y0: 0.0,
+                height,
+                bands: Vec::new(),
+            };
+        }
+        let count = (((y1 - y0) / height) as usize + 1).min(4096);
+        let band = |y: f64| (((y - y0) / height) as usize).min(count - 1);
+        let mut bands = vec![Vec::new(); count];
+        for ring in rings {
+            let n = ring.len();
+            for i in 0..n {
+                let (a, b) = (ring[i], ring[(i + 1) % n]);
+                for k in band(a.y.min(b.y))..=band(a.y.max(b.y)) {
+                    bands[k].push((a, b));
                 }
-            } else if b.y <= p.y && cross < 0.0 {
-                w -= 1;
             }
         }
+        Banded { y0, height, bands }
     }
-    w
+
+    /// Winding number of the rings around `p`, as [`winding`] gives it.
+    pub fn winding(&self, p: Point) -> i32 {
+        let k = (p.y - self.y0) / self.height;
+        if !(k >= 0.0) || self.bands.is_empty() {
+            return 0;
+        }
+        let Some(band) = self.bands.get((k as usize).min(self.bands.len() - 1)) else {
+            return 0;
+        };
+        band.iter().map(|&(a, b)| crossing(a, b, p)).sum()
+    }
 }
 
 /// Triangulates the region enclosed by `rings`. Edges of the rings are constraints; the rings
@@ -136,6 +191,46 @@ pub fn triangle_area(a: Point, b: Point, c: Point) -> f64 {
 mod tests {
     use super::*;
     use crate::geometry::signed_area;
+
+    /// The banded rings give the winding number the plain count gives, at random points and at
+    /// points level with vertices and band edges (where the half-open rule decides), inside,
+    /// outside, in a hole and beyond the rings' height.
+    #[test]
+    fn banded_winding_is_the_plain_winding() {
+        let mut hole = crate::geometry::rect(30.0, 30.0, 70.0, 60.0);
+        hole.reverse();
+        let star: Vec<Point> = (0..10)
+            .map(|k| {
+                let (r, a) = (if k % 2 == 0 { 40.0 } else { 15.0 }, k as f64 * 0.6283);
+                Point::new(200.0 + r * a.cos(), 50.0 + r * a.sin())
+            })
+            .collect();
+        let square = crate::geometry::rect(0.0, 0.0, 100.0, 90.0);
+        let rings: Vec<&[Point]> = vec![&square, &hole, &star, &square];
+        let banded = Banded::new(&rings, 8.0);
+        let mut seed = 11u64;
+        let mut rand = |lo: f64, hi: f64| {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            lo + (seed >> 11) as f64 / (1u64 << 53) as f64 * (hi - lo)
+        };
+        let mut probes: Vec<Point> = (0..2000)
+            .map(|_| Point::new(rand(-20.0, 260.0), rand(-20.0, 120.0)))
+            .collect();
+        for y in [
+            0.0, 8.0, 30.0, 60.0, 90.0, 50.0, star[3].y, -0.5, 95.0, 200.0,
+        ] {
+            probes.extend([10.0, 50.0, 100.0, 200.0, 230.0].map(|x| Point::new(x, y)));
+        }
+        let mut counts = std::collections::BTreeMap::new();
+        for p in probes {
+            let w = winding(&rings, p);
+            assert_eq!(banded.winding(p), w, "at {p:?}");
+            *counts.entry(w).or_insert(0) += 1;
+        }
+        assert!(counts.len() >= 3, "windings seen: {counts:?}");
+    }
 
     #[test]
     fn l_shape_is_covered_exactly() {
