@@ -20,7 +20,7 @@
 //!
 //! Inputs in special position (a vertex on another edge, collinear overlapping edges, a vertex
 //! shared by two polygons, as snapping onto the same outline makes them) would break that count,
-//! so every vertex is first moved by its own deterministic offset of at most [`JITTER`] units.
+//! so every vertex is first moved by its own deterministic offset of at most `JITTER` (1e-7) units.
 //! That changes an area by about the perimeter times the offset (below 1e-9 of a glyph's area).
 //! Where two edges cross, both are split at one computed point, so that the two sides of a
 //! sliver (edges crossing at a shallow angle) cancel. Crossings are decided with exact
