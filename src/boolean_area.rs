@@ -67,44 +67,53 @@ pub struct Measure {
 /// Then `b`'s edges need not be tested against each other, nor its winding followed along
 /// them. `None` if the walk found its crossing decisions inconsistent (see the module's
 /// documentation).
-pub fn union_and_intersection(a: &[Polygon], b: &[Polygon]) -> Option<(f64, f64)> {
+pub fn union_and_intersection<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
+    a: &[P],
+    b: &[Q],
+) -> Option<(f64, f64)> {
     measure(a, b, false).map(|m| (m.union_a, m.inter))
 }
 
 /// As [`union_and_intersection`], and if `gaps`, also the parts of `b` that `a` does not cover,
 /// linked up from the same pieces (the gap's boundary is where w_A = 0 ∧ w_B ≠ 0 changes).
-pub fn measure(a: &[Polygon], b: &[Polygon], gaps: bool) -> Option<Measure> {
+pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
+    a: &[P],
+    b: &[Q],
+    gaps: bool,
+) -> Option<Measure> {
     let mut edges: Vec<Edge> = Vec::new();
     // Each ring's edges, in order, as a range of `edges`.
     let mut rings: Vec<std::ops::Range<usize>> = Vec::new();
-    for (set, polys) in [(Set::A, a), (Set::B, b)] {
-        for poly in polys {
-            let r = rings.len() as u32;
-            let mut pts: Vec<Point> = Vec::with_capacity(poly.len());
-            for &p in poly {
-                if pts.last() != Some(&p) {
-                    pts.push(p);
-                }
+    let sets = a
+        .iter()
+        .map(|p| (Set::A, p.as_ref()))
+        .chain(b.iter().map(|p| (Set::B, p.as_ref())));
+    for (set, poly) in sets {
+        let r = rings.len() as u32;
+        let mut pts: Vec<Point> = Vec::with_capacity(poly.len());
+        for &p in poly {
+            if pts.last() != Some(&p) {
+                pts.push(p);
             }
-            while pts.len() > 1 && pts.first() == pts.last() {
-                pts.pop();
-            }
-            if pts.len() < 3 {
-                continue;
-            }
-            for (k, p) in pts.iter_mut().enumerate() {
-                *p += jitter((r as u64) << 32 | k as u64);
-            }
-            let start = edges.len();
-            let n = pts.len();
-            edges.extend((0..n).map(|k| Edge {
-                a: pts[k],
-                b: pts[(k + 1) % n],
-                set,
-                ring: r,
-            }));
-            rings.push(start..edges.len());
         }
+        while pts.len() > 1 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        if pts.len() < 3 {
+            continue;
+        }
+        for (k, p) in pts.iter_mut().enumerate() {
+            *p += jitter((r as u64) << 32 | k as u64);
+        }
+        let start = edges.len();
+        let n = pts.len();
+        edges.extend((0..n).map(|k| Edge {
+            a: pts[k],
+            b: pts[(k + 1) % n],
+            set,
+            ring: r,
+        }));
+        rings.push(start..edges.len());
     }
     if edges.is_empty() {
         return Some(Measure {
@@ -303,32 +312,30 @@ fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
             used[cur] = true;
             contour.push(pieces[cur].0);
             let end = pieces[cur].2;
-            if end == pieces[k].1 && starting_at(end).iter().all(|&n| used[n as usize]) {
-                break;
+            match starting_at(end).iter().find(|&&n| !used[n as usize]) {
+                Some(&next) => cur = next as usize,
+                None if end == pieces[k].1 => break,
+                None => return None,
             }
-            cur = *starting_at(end).iter().find(|&&n| !used[n as usize])? as usize;
         }
         contours.push(contour);
     }
-    let area: Vec<f64> = contours.iter().map(|c| signed_area(c)).collect();
-    let mut shapes: Vec<Vec<Polygon>> = Vec::new();
-    let mut shape_of = vec![usize::MAX; contours.len()];
-    for (k, c) in contours.iter().enumerate() {
-        if area[k] > 0.0 {
-            shape_of[k] = shapes.len();
-            shapes.push(vec![c.clone()]);
-        }
-    }
-    for (k, c) in contours.iter().enumerate() {
-        if area[k] > 0.0 {
-            continue;
-        }
-        let probe = c[0].midpoint(c[1 % c.len()]);
-        let around = (0..contours.len())
-            .filter(|&o| area[o] > 0.0 && crate::triangulate::winding(&[&contours[o]], probe) != 0)
-            .min_by(|&x, &y| area[x].total_cmp(&area[y]));
-        if let Some(o) = around {
-            shapes[shape_of[o]].push(c.clone());
+    let (outer, holes): (Vec<Polygon>, Vec<Polygon>) =
+        contours.into_iter().partition(|c| signed_area(c) > 0.0);
+    let area: Vec<f64> = outer.iter().map(|c| signed_area(c)).collect();
+    let around: Vec<Option<usize>> = holes
+        .iter()
+        .map(|c| {
+            let probe = c[0].midpoint(c[1 % c.len()]);
+            (0..outer.len())
+                .filter(|&o| crate::triangulate::winding(&[&outer[o]], probe) != 0)
+                .min_by(|&x, &y| area[x].total_cmp(&area[y]))
+        })
+        .collect();
+    let mut shapes: Vec<Vec<Polygon>> = outer.into_iter().map(|c| vec![c]).collect();
+    for (hole, o) in holes.into_iter().zip(around) {
+        if let Some(o) = o {
+            shapes[o].push(hole);
         }
     }
     Some(shapes)

@@ -228,28 +228,27 @@ fn rings_near(
 /// finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
-    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1)).cloned().collect();
+    let near: Vec<&Polygon> = rings_near(rings, (px0, py0, px1, py1)).collect();
     if near.is_empty() {
         return 0.0;
     }
-    let owned = p.to_vec();
-    let a = std::slice::from_ref(&owned);
-    if let Some((_, inter)) = crate::boolean_area::union_and_intersection(a, &near) {
+    if let Some((_, inter)) = crate::boolean_area::union_and_intersection(&[p], &near) {
         return inter;
     }
+    let a = [p.to_vec()];
     // Only the rings' part inside p's box (a margin wide) matters to the overlay, whose cost
     // grows with the glyph's whole outline otherwise.
     let m = 1.0;
     let window = (px0 - m, py0 - m, px1 + m, py1 + m);
     let near: Vec<Polygon> = near
-        .iter()
+        .into_iter()
         .map(|r| clip_to_box(r, window))
         .filter(|r| r.len() >= 3)
         .collect();
     if near.is_empty() {
         return 0.0;
     }
-    shapes_area(&to_rings(a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
+    shapes_area(&to_rings(&a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
 }
 
 /// A ring clipped to the box (x0, y0, x1, y1) (Sutherland–Hodgman, one side at a time). Every
@@ -411,6 +410,17 @@ pub fn path_iou(a: &BezPath, b: &BezPath, tolerance: f64) -> f64 {
     iou(&flatten(a, tolerance), &flatten(b, tolerance))
 }
 
+/// A deterministic stream of pseudo-random 31-bit numbers, for tests.
+#[cfg(test)]
+pub(crate) fn numbers(mut seed: u64) -> impl FnMut() -> u64 {
+    move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        seed >> 33
+    }
+}
+
 /// The axis-aligned rectangle from (x0, y0) to (x1, y1), counter-clockwise from its first
 /// corner: the shape most tests are built from.
 #[cfg(test)]
@@ -474,13 +484,8 @@ mod tests {
     #[test]
     fn a_triangle_overlap_is_the_overlay_overlap() {
         let region = test_region();
-        let mut seed = 3u64;
-        let mut rand = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 33) as f64 / (1u64 << 31) as f64 * 180.0 - 20.0
-        };
+        let mut next = numbers(3);
+        let mut rand = || next() as f64 / (1u64 << 31) as f64 * 180.0 - 20.0;
         let (mut partial, mut tested) = (0, 0);
         while tested < 300 {
             let t = [0.0; 6].map(|_| rand());

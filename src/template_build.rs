@@ -802,16 +802,7 @@ fn connect(strokes: &[StrokeTemplate], a: usize, b: usize) -> [VertexRef; 3] {
 #[cfg(test)]
 mod simple_tests {
     use super::*;
-
-    /// A deterministic stream of pseudo-random 31-bit numbers.
-    fn numbers(mut seed: u64) -> impl FnMut() -> u64 {
-        move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            seed >> 33
-        }
-    }
+    use crate::geometry::numbers;
 
     /// Runs `trial` (which returns whether its polygon was simple) `n` times and checks that
     /// both outcomes came up often enough for the agreement tested to mean something.

@@ -99,9 +99,7 @@ impl Banded {
         if !(k >= 0.0) || self.bands.is_empty() {
             return 0;
         }
-        let Some(band) = self.bands.get((k as usize).min(self.bands.len() - 1)) else {
-            return 0;
-        };
+        let band = &self.bands[(k as usize).min(self.bands.len() - 1)];
         band.iter().map(|&(a, b)| crossing(a, b, p)).sum()
     }
 }
@@ -208,13 +206,8 @@ mod tests {
         let square = crate::geometry::rect(0.0, 0.0, 100.0, 90.0);
         let rings: Vec<&[Point]> = vec![&square, &hole, &star, &square];
         let banded = Banded::new(&rings, 8.0);
-        let mut seed = 11u64;
-        let mut rand = |lo: f64, hi: f64| {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            lo + (seed >> 11) as f64 / (1u64 << 53) as f64 * (hi - lo)
-        };
+        let mut next = crate::geometry::numbers(11);
+        let mut rand = |lo: f64, hi: f64| lo + next() as f64 / (1u64 << 31) as f64 * (hi - lo);
         let mut probes: Vec<Point> = (0..2000)
             .map(|_| Point::new(rand(-20.0, 260.0), rand(-20.0, 120.0)))
             .collect();
