@@ -1058,8 +1058,11 @@ pub fn run_glyphs<'a, T: Send>(
     }
     let bar = progress_bar(opts.progress, slots.len() as u64);
     let each = || {
+        // One glyph per task: rayon's default splitting can leave one thread with a long run of
+        // hanzi at the end while the other idles (6 s of a 62 s KaitiM → WenQuanYi morph).
         slots
             .par_iter()
+            .with_max_len(1)
             .map(|s| {
                 let run = || work(&morph, s);
                 let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)).unwrap_or_else(
