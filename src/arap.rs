@@ -14,10 +14,10 @@
 //! centroid constraint, without a dense row in L. Rotation angles γ are made consistent between
 //! neighbouring triangles (no 2π jumps), so neighbours turn the same way.
 
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
 use kurbo::{Point, Vec2};
-use nalgebra::{DMatrix, Matrix2};
-use nalgebra_sparse::factorization::CscCholesky;
-use nalgebra_sparse::{CooMatrix, CscMatrix};
+use nalgebra::Matrix2;
 use rustc_hash::FxHashMap as HashMap;
 
 /// Why an interpolation cannot be set up.
@@ -51,7 +51,12 @@ pub struct Interpolator {
     column: Vec<Option<usize>>,
     /// Per component: its vertices.
     components: Vec<Vec<usize>>,
-    chol: Option<CscCholesky<f64>>,
+    /// Number of free vertices (columns of the reduced system).
+    free: usize,
+    /// Cholesky factor of L (eq. 6) over the free vertices, with faer's fill-reducing (AMD)
+    /// ordering: the natural order numbers each stroke's ring around its boundary, so
+    /// opposite sides of a stroke, which share triangles, sit far apart and fill the factor in.
+    chol: Option<faer::sparse::linalg::solvers::Llt<usize, f64>>,
     /// L restricted to (free rows, pinned columns), for the pinned vertices' part of b.
     pinned_coupling: Vec<(usize, usize, f64)>,
 }
@@ -242,7 +247,7 @@ impl Interpolator {
             }
         }
         // L = Σᵢ Σₖₗ (gₖ·gₗ) eₖeₗᵀ (eq. 6), split into free×free and free×pinned parts.
-        let mut coo = CooMatrix::new(free, free);
+        let mut entries = Vec::with_capacity(9 * tris.len());
         let mut coupling = Vec::new();
         for ((t, g), &wt) in tris.iter().zip(&grads).zip(weights) {
             for k in 0..3 {
@@ -252,14 +257,21 @@ impl Interpolator {
                 for l in 0..3 {
                     let w = wt * g[k].dot(g[l]);
                     match column[t[l] as usize] {
-                        Some(c) => coo.push(r, c, w),
+                        // The lower triangle is what the factorisation reads.
+                        Some(c) if c <= r => entries.push(Triplet::new(r, c, w)),
+                        Some(_) => {}
                         None => coupling.push((r, t[l] as usize, w)),
                     }
                 }
             }
         }
         let chol = if free > 0 {
-            Some(CscCholesky::factor(&CscMatrix::from(&coo)).map_err(|_| ArapError::Singular)?)
+            let l = SparseColMat::<usize, f64>::try_new_from_triplets(free, free, &entries)
+                .map_err(|_| ArapError::Singular)?;
+            Some(
+                l.sp_cholesky(faer::Side::Lower)
+                    .map_err(|_| ArapError::Singular)?,
+            )
         } else {
             None
         };
@@ -273,6 +285,7 @@ impl Interpolator {
             stretch,
             column,
             components,
+            free,
             chol,
             pinned_coupling: coupling,
         })
@@ -281,8 +294,7 @@ impl Interpolator {
     /// The intermediate shape at `t` (0 = source, 1 = target).
     pub fn at(&self, t: f64) -> Vec<Point> {
         let n = self.source.len();
-        let free = self.chol.as_ref().map_or(0, |c| c.l().nrows());
-        let mut b = DMatrix::<f64>::zeros(free, 2);
+        let mut b = faer::Mat::<f64>::zeros(self.free, 2);
         let ident = Matrix2::identity();
         for (((tri, g), (gamma, s)), &w) in self
             .tris
@@ -305,11 +317,10 @@ impl Interpolator {
             b[(r, 0)] -= w * self.source[v].x;
             b[(r, 1)] -= w * self.source[v].y;
         }
-        let x = self
-            .chol
-            .as_ref()
-            .map(|c| c.solve(&b))
-            .unwrap_or_else(|| DMatrix::zeros(0, 2));
+        if let Some(c) = &self.chol {
+            c.solve_in_place(b.as_mut());
+        }
+        let x = b;
         let mut out: Vec<Point> = (0..n)
             .map(|v| match self.column[v] {
                 Some(r) => Point::new(x[(r, 0)], x[(r, 1)]),
