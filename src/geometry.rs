@@ -228,7 +228,16 @@ fn rings_near(
 /// finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
-    let near: Vec<&Polygon> = rings_near(rings, (px0, py0, px1, py1)).collect();
+    // Only the rings' part inside p's box (a margin wide) matters, and the measure's cost
+    // grows with the glyph's whole outline otherwise. Clipping keeps every winding number
+    // inside the box; the edges it doubles along the box's sides lie outside p, where they
+    // cross nothing of p's and cancel in any ray that passes them.
+    let m = 1.0;
+    let window = (px0 - m, py0 - m, px1 + m, py1 + m);
+    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1))
+        .map(|r| clip_to_box(r, window))
+        .filter(|r| r.len() >= 3)
+        .collect();
     if near.is_empty() {
         return 0.0;
     }
@@ -236,18 +245,6 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
         return inter;
     }
     let a = [p.to_vec()];
-    // Only the rings' part inside p's box (a margin wide) matters to the overlay, whose cost
-    // grows with the glyph's whole outline otherwise.
-    let m = 1.0;
-    let window = (px0 - m, py0 - m, px1 + m, py1 + m);
-    let near: Vec<Polygon> = near
-        .into_iter()
-        .map(|r| clip_to_box(r, window))
-        .filter(|r| r.len() >= 3)
-        .collect();
-    if near.is_empty() {
-        return 0.0;
-    }
     shapes_area(&to_rings(&a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
 }
 
