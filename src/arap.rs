@@ -294,7 +294,8 @@ impl Interpolator {
     /// The intermediate shape at `t` (0 = source, 1 = target).
     pub fn at(&self, t: f64) -> Vec<Point> {
         let n = self.source.len();
-        let mut b = faer::Mat::<f64>::zeros(self.free, 2);
+        // b(t) of eq. 6, one column per coordinate, solved in place for the free vertices.
+        let mut x = faer::Mat::<f64>::zeros(self.free, 2);
         let ident = Matrix2::identity();
         for (((tri, g), (gamma, s)), &w) in self
             .tris
@@ -307,20 +308,19 @@ impl Interpolator {
             for k in 0..3 {
                 if let Some(r) = self.column[tri[k] as usize] {
                     // Row c of A(t) dotted with gₖ.
-                    b[(r, 0)] += a[(0, 0)] * g[k].x + a[(0, 1)] * g[k].y;
-                    b[(r, 1)] += a[(1, 0)] * g[k].x + a[(1, 1)] * g[k].y;
+                    x[(r, 0)] += a[(0, 0)] * g[k].x + a[(0, 1)] * g[k].y;
+                    x[(r, 1)] += a[(1, 0)] * g[k].x + a[(1, 1)] * g[k].y;
                 }
             }
         }
         // Pinned vertices sit at their source positions; move their part to the right side.
         for &(r, v, w) in &self.pinned_coupling {
-            b[(r, 0)] -= w * self.source[v].x;
-            b[(r, 1)] -= w * self.source[v].y;
+            x[(r, 0)] -= w * self.source[v].x;
+            x[(r, 1)] -= w * self.source[v].y;
         }
         if let Some(c) = &self.chol {
-            c.solve_in_place(b.as_mut());
+            c.solve_in_place(x.as_mut());
         }
-        let x = b;
         let mut out: Vec<Point> = (0..n)
             .map(|v| match self.column[v] {
                 Some(r) => Point::new(x[(r, 0)], x[(r, 1)]),
