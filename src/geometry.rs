@@ -224,7 +224,7 @@ fn rings_near(
 
 /// Area shared by the polygon `p` (non-zero fill) and the region `rings` (simple,
 /// non-overlapping contours, holes reversed — a union); contours whose bounding boxes miss
-/// `p`'s are skipped. Measured by [`crate::boolean_area`], with an overlay only where that
+/// `p`'s are skipped, the rest clipped to that box. Measured by [`crate::boolean_area`], with an overlay only where that
 /// finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
@@ -479,7 +479,7 @@ mod tests {
     /// that moves vertices by up to 1e-7, see `boolean_area`), for triangles across a ring with
     /// a hole, inside it, over the hole and outside it.
     #[test]
-    fn a_triangle_overlap_is_the_overlay_overlap() {
+    fn a_triangle_overlap_is_the_measured_overlap() {
         let region = test_region();
         let mut next = numbers(3);
         let mut rand = || next() as f64 / (1u64 << 31) as f64 * 180.0 - 20.0;

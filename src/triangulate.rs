@@ -192,19 +192,19 @@ mod tests {
 
     /// The banded rings give the winding number the plain count gives, at random points and at
     /// points level with vertices and band edges (where the half-open rule decides), inside,
-    /// outside, in a hole and beyond the rings' height.
+    /// outside, in a hole, where rings overlap and beyond the rings' height.
     #[test]
     fn banded_winding_is_the_plain_winding() {
-        let mut hole = crate::geometry::rect(30.0, 30.0, 70.0, 60.0);
-        hole.reverse();
+        let region = crate::geometry::test_region();
         let star: Vec<Point> = (0..10)
             .map(|k| {
                 let (r, a) = (if k % 2 == 0 { 40.0 } else { 15.0 }, k as f64 * 0.6283);
                 Point::new(200.0 + r * a.cos(), 50.0 + r * a.sin())
             })
             .collect();
-        let square = crate::geometry::rect(0.0, 0.0, 100.0, 90.0);
-        let rings: Vec<&[Point]> = vec![&square, &hole, &star, &square];
+        // The region's square (with its hole and bar), the star, and the square once more.
+        let mut rings: Vec<&[Point]> = region.iter().map(|r| r.as_slice()).collect();
+        rings.extend([star.as_slice(), region[0].as_slice()]);
         let banded = Banded::new(&rings, 8.0);
         let mut next = crate::geometry::numbers(11);
         let mut rand = |lo: f64, hi: f64| lo + next() as f64 / (1u64 << 31) as f64 * (hi - lo);
