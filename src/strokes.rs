@@ -334,6 +334,42 @@ impl Samples {
     }
 }
 
+/// How many of stroke `own`'s outline samples lie on `poly`'s boundary (within
+/// [`ON_OUTLINE`]): how much of its own part of the glyph's outline a fit of the stroke runs
+/// along.
+fn along_own(
+    poly: &[Point],
+    own: u16,
+    labels: &[Option<u16>],
+    grid: &SampleGrid,
+    samples: &Samples,
+) -> usize {
+    let n = poly.len();
+    let mut on = vec![false; samples.pts.len()];
+    for k in 0..n {
+        let (a, b) = (poly[k], poly[(k + 1) % n]);
+        let edge = kurbo::Line::new(a, b);
+        let r = (b - a).hypot() / 2.0 + ON_OUTLINE;
+        grid.within(a.midpoint(b), r, |i| {
+            if !on[i]
+                && labels[i] == Some(own)
+                && kurbo::ParamCurveNearest::nearest(&edge, samples.pts[i], 1e-9).distance_sq
+                    <= ON_OUTLINE * ON_OUTLINE
+            {
+                on[i] = true;
+            }
+        });
+    }
+    on.iter().filter(|&&v| v).count()
+}
+
+/// A sample this near a stroke's boundary lies on it (template units).
+const ON_OUTLINE: f64 = 1.5;
+
+/// Key points this near a carried median's end (template units) shape the stroke's end cap:
+/// see [`register_and_fit`], where a stroke is fitted with and without them.
+const CAP_RADIUS: f64 = 20.0;
+
 /// A foreign stretch of outline this much longer than twice its chord is a detour round
 /// another stroke (template units).
 const DETOUR_SLACK: f64 = 10.0;
@@ -1100,6 +1136,10 @@ impl Group {
 /// with `stop_tails`, only until the outline becomes another stroke's, and from there keep the
 /// carried shape. Returns whether a tail was stopped.
 ///
+/// Key points within [`CAP_RADIUS`] of a point of `free_caps` (the carried median's ends, or
+/// none) are not anchors: the end cap there is spaced along the outline between the anchors
+/// beside it, wherever this font's stroke ends.
+///
 /// A run visible all round in the template is read from its join, where the glyph joins the
 /// stroke to another; two groups that a stray snap broke apart join again. Measured on the
 /// first 1500 hanzi, against neither: synthetic none / mild / medium / strong 99.60 / 99.27 /
@@ -1113,6 +1153,7 @@ fn fit_run(
     carried: &[Point],
     normals: &[Vec2],
     key_points: &[u16],
+    free_caps: &[Point],
     samples: &Samples,
     snap: &dyn Fn(Point, Vec2) -> Option<usize>,
     claim: &dyn Fn(usize) -> Claim,
@@ -1124,8 +1165,14 @@ fn fit_run(
     let m = idx.len();
     let is_key = |v: usize| key_points.binary_search(&(v as u16)).is_ok();
     let mut anchors: Vec<(usize, usize)> = Vec::new(); // (position in run, sample)
+    let in_cap = |v: usize| {
+        free_caps
+            .iter()
+            .any(|q| (carried[v] - *q).hypot() < CAP_RADIUS)
+    };
     for (k, &v) in idx.iter().enumerate() {
-        if is_key(v) || (!closed && (k == 0 || k + 1 == m)) {
+        let end = !closed && (k == 0 || k + 1 == m);
+        if (is_key(v) && !in_cap(v)) || end {
             if let Some(sm) = snap(carried[v], normals[v]) {
                 anchors.push((k, sm));
             }
@@ -1661,137 +1708,174 @@ fn register_and_fit(
         // SungtiL 0.9569 → 0.9581. Stopped tails alone, never walking on when they cross
         // themselves: 91.93 % strong, but WenQuanYi 0.9779 and SungtiL 0.9556 (a stroke
         // longer than the field carried it folds back on itself).
-        let runs = visible_runs(&st.visible);
-        let fit_runs = |stop_tails: bool| -> (Vec<Vec<Point>>, bool) {
-            let mut stopped = false;
-            let fitted = runs
-                .iter()
-                .map(|run| {
-                    let mut o = c.clone();
-                    stopped |= fit_run(
-                        run,
-                        c,
-                        &normals,
-                        &st.key_points,
-                        &samples,
-                        &snap,
-                        &claim,
-                        &glyph,
-                        stop_tails,
-                        &mut o,
-                    );
-                    o
-                })
-                .collect();
-            (fitted, stopped)
-        };
-        let (stopped_runs, any_stopped) = fit_runs(true);
-        let combine = |skip: Option<usize>, fitted_runs: &[Vec<Point>]| -> Vec<Point> {
-            let mut o = c.clone();
-            for (r, run) in runs.iter().enumerate() {
-                if Some(r) != skip {
-                    for &v in &run.0 {
-                        o[v] = fitted_runs[r][v];
-                    }
-                }
-            }
-            o
-        };
-        // Each candidate is judged with its hidden runs following the visible points at their
-        // ends, as they will: judged with hidden parts where the field left them, a good fit
-        // of the visible outline can seem to cross them.
-        // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
-        // with much of its area outside has snapped across a counter or onto another stroke.
-        // The same candidate is often judged twice (when chosen, and again below); the last
-        // few verdicts are kept, since the area measure behind them is the costly part.
-        let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
-        let ok = |p: &[Point]| {
-            if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
-                return *v;
-            }
-            let v = is_simple(p)
-                && signed_area(p) > 0.0
-                && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
-            let mut cache = verdicts.borrow_mut();
-            if cache.len() >= 4 {
-                cache.remove(0);
-            }
-            cache.push((p.to_vec(), v));
-            v
-        };
-        let in_glyph = |p: Point| glyph.winding(p) != 0;
-        let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
-            let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
-            if ok(&followed) {
-                Some(followed)
-            } else if ok(&p) {
-                Some(p)
-            } else {
-                None
-            }
-        };
-        let mut reverted = false;
-        let first = settle(combine(None, &stopped_runs));
-        // The walking tails, only where a stopped one made the fit fail; the runs are the same
-        // where no tail stopped.
-        let walked_runs = (first.is_none() && any_stopped).then(|| fit_runs(false).0);
-        let fitted_runs: &[Vec<Point>] = walked_runs.as_deref().unwrap_or(&stopped_runs);
-        let mut out = match first.or_else(|| {
-            walked_runs
-                .is_some()
-                .then(|| settle(combine(None, fitted_runs)))
-                .flatten()
-        }) {
-            Some(p) => p,
-            None => {
-                reverted = true;
-                match (0..runs.len()).find_map(|r| settle(combine(Some(r), fitted_runs))) {
-                    Some(p) => p,
-                    None => {
+        let fit_stroke = |free_caps: &[Point]| -> (Vec<Point>, bool) {
+            let runs = visible_runs(&st.visible);
+            let fit_runs = |stop_tails: bool| -> (Vec<Vec<Point>>, bool) {
+                let mut stopped = false;
+                let fitted = runs
+                    .iter()
+                    .map(|run| {
                         let mut o = c.clone();
-                        for (r, run) in runs.iter().enumerate() {
-                            let mut trial = o.clone();
-                            for &v in &run.0 {
-                                trial[v] = fitted_runs[r][v];
-                            }
-                            if ok(&trial) {
-                                o = trial;
-                            }
+                        stopped |= fit_run(
+                            run,
+                            c,
+                            &normals,
+                            &st.key_points,
+                            free_caps,
+                            &samples,
+                            &snap,
+                            &claim,
+                            &glyph,
+                            stop_tails,
+                            &mut o,
+                        );
+                        o
+                    })
+                    .collect();
+                (fitted, stopped)
+            };
+            let (stopped_runs, any_stopped) = fit_runs(true);
+            let combine = |skip: Option<usize>, fitted_runs: &[Vec<Point>]| -> Vec<Point> {
+                let mut o = c.clone();
+                for (r, run) in runs.iter().enumerate() {
+                    if Some(r) != skip {
+                        for &v in &run.0 {
+                            o[v] = fitted_runs[r][v];
                         }
-                        settle(o.clone()).unwrap_or(o)
                     }
                 }
+                o
+            };
+            // Each candidate is judged with its hidden runs following the visible points at their
+            // ends, as they will: judged with hidden parts where the field left them, a good fit
+            // of the visible outline can seem to cross them.
+            // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
+            // with much of its area outside has snapped across a counter or onto another stroke.
+            // The same candidate is often judged twice (when chosen, and again below); the last
+            // few verdicts are kept, since the area measure behind them is the costly part.
+            let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
+            let ok = |p: &[Point]| {
+                if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
+                    return *v;
+                }
+                let v = is_simple(p)
+                    && signed_area(p) > 0.0
+                    && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
+                let mut cache = verdicts.borrow_mut();
+                if cache.len() >= 4 {
+                    cache.remove(0);
+                }
+                cache.push((p.to_vec(), v));
+                v
+            };
+            let in_glyph = |p: Point| glyph.winding(p) != 0;
+            let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
+                let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
+                if ok(&followed) {
+                    Some(followed)
+                } else if ok(&p) {
+                    Some(p)
+                } else {
+                    None
+                }
+            };
+            let mut reverted = false;
+            let first = settle(combine(None, &stopped_runs));
+            // The walking tails, only where a stopped one made the fit fail; the runs are the same
+            // where no tail stopped.
+            let walked_runs = (first.is_none() && any_stopped).then(|| fit_runs(false).0);
+            let fitted_runs: &[Vec<Point>] = walked_runs.as_deref().unwrap_or(&stopped_runs);
+            let mut out = match first.or_else(|| {
+                walked_runs
+                    .is_some()
+                    .then(|| settle(combine(None, fitted_runs)))
+                    .flatten()
+            }) {
+                Some(p) => p,
+                None => {
+                    reverted = true;
+                    match (0..runs.len()).find_map(|r| settle(combine(Some(r), fitted_runs))) {
+                        Some(p) => p,
+                        None => {
+                            let mut o = c.clone();
+                            for (r, run) in runs.iter().enumerate() {
+                                let mut trial = o.clone();
+                                for &v in &run.0 {
+                                    trial[v] = fitted_runs[r][v];
+                                }
+                                if ok(&trial) {
+                                    o = trial;
+                                }
+                            }
+                            settle(o.clone()).unwrap_or(o)
+                        }
+                    }
+                }
+            };
+            // What stands in for a failed fit: the median swept with the glyph's width, or failing
+            // that the carried template stroke.
+            let stand_in = || {
+                sweep(c, &medians[s], &st.visible, outline, &glyph)
+                    .filter(|p| ok(p))
+                    .unwrap_or_else(|| c.clone())
+            };
+            if !is_simple(&out) || signed_area(&out) <= 0.0 {
+                out = stand_in();
+            } else if out == *c || !ok(&out) {
+                let alt = stand_in();
+                if ok(&alt) {
+                    out = alt;
+                }
             }
+            // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
+            // point hidden in the template's font but exposed in this one) moves onto the outline.
+            let clamped = clamp_inside(&out, &glyph, &grid, &samples);
+            if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
+                out = clamped;
+            }
+            // Where this font's stroke is longer or wider than the template's, its end or corner
+            // goes out to the outline.
+            let pushed = push_out(&out, &st.visible, &glyph, &grid, &samples);
+            if pushed != out && ok(&pushed) {
+                out = pushed;
+            }
+            (out, reverted)
         };
+        // Two readings of the stroke's ends: its end caps shaped by the template's key points
+        // there, or left free to follow this font's outline between the key points beside them
+        // (a Songti head or serif, an end longer than the template's, which the cap's key points
+        // would snap short of); the fit that runs along more of the stroke's own outline is
+        // kept.
+        //
+        // Measured on the first 1000 hanzi against the key points always kept: reconstruction
+        // IoU KaitiM 0.9907 → 0.9949 (p5 0.9867 → 0.9929; its strokes against the template
+        // 0.9782 → 0.9825), SungtiL 0.9579 → 0.9675 (p5 0.8829 → 0.9015), WenQuanYi 0.9786 →
+        // 0.9832 (p5 0.9220 → 0.9337), FandolHei 0.9776 → 0.9833 (p5 0.9253 → 0.9348);
+        // synthetic (1500) none / mild / medium / strong correct 100.00 / 99.93 / 99.27 /
+        // 92.13 % → 99.93 / 99.93 / 99.67 / 93.13 %, mean stroke IoU +0.005 each. Stroke fitting
+        // takes about 28 % more CPU. Always freed instead (radius 15): KaitiM and SungtiL as
+        // well, WenQuanYi and FandolHei worse than kept (0.9753, 0.9763): a square end needs
+        // its corners. A radius of 10 gains half as much; 25 as much as 20.
+        let (mut out, mut reverted) = fit_stroke(&[]);
+        let ends = [medians[s][0], medians[s][medians[s].len() - 1]];
+        let has_cap = st.key_points.iter().any(|&k| {
+            ends.iter()
+                .any(|e| (c[k as usize] - *e).hypot() < CAP_RADIUS)
+        });
+        if has_cap {
+            let (free, free_reverted) = fit_stroke(&ends);
+            if free != out {
+                let own = s as u16;
+                if along_own(&free, own, &labels, &grid, &samples)
+                    > along_own(&out, own, &labels, &grid, &samples)
+                {
+                    out = free;
+                    reverted = free_reverted;
+                }
+            }
+        }
         if reverted {
             warnings.push(Warning::SelfIntersecting { stroke: s });
-        }
-        // What stands in for a failed fit: the median swept with the glyph's width, or failing
-        // that the carried template stroke.
-        let stand_in = || {
-            sweep(c, &medians[s], &st.visible, outline, &glyph)
-                .filter(|p| ok(p))
-                .unwrap_or_else(|| c.clone())
-        };
-        if !is_simple(&out) || signed_area(&out) <= 0.0 {
-            out = stand_in();
-        } else if out == *c || !ok(&out) {
-            let alt = stand_in();
-            if ok(&alt) {
-                out = alt;
-            }
-        }
-        // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
-        // point hidden in the template's font but exposed in this one) moves onto the outline.
-        let clamped = clamp_inside(&out, &glyph, &grid, &samples);
-        if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
-            out = clamped;
-        }
-        // Where this font's stroke is longer or wider than the template's, its end or corner
-        // goes out to the outline.
-        let pushed = push_out(&out, &st.visible, &glyph, &grid, &samples);
-        if pushed != out && ok(&pushed) {
-            out = pushed;
         }
         if signed_area(&out).abs() < 1.0 {
             warnings.push(Warning::StrokeCollapsed { stroke: s });
@@ -1863,11 +1947,13 @@ mod tests {
     /// points `own` accepts are this stroke's (all others another's), and a carried point snaps
     /// (to the nearest own sample whose normal agrees, within the snap distance) only where
     /// `snaps` accepts it. Returns the fitted polygon and whether a tail was stopped.
+    #[allow(clippy::too_many_arguments)] // one run's inputs, as the fit receives them
     fn fit_on(
         glyph: &Outline,
         carried: &Polygon,
         run: &(Vec<usize>, bool),
         key_points: &[u16],
+        free_caps: &[Point],
         own: &dyn Fn(Point) -> bool,
         snaps: &dyn Fn(Point) -> bool,
         stop_tails: bool,
@@ -1891,6 +1977,7 @@ mod tests {
             carried,
             &vertex_normals(carried),
             key_points,
+            free_caps,
             &samples,
             &snap,
             &claim,
@@ -2077,6 +2164,7 @@ mod tests {
             &carried,
             &((0..n).collect(), true),
             &key_points,
+            &[],
             &|p| p.x < 89.0,
             &|_| true,
             true,
@@ -2097,6 +2185,82 @@ mod tests {
             }
             assert!(o.x < 101.0, "{o:?} runs round the joining stroke");
         }
+    }
+
+    /// A stroke whose end in this glyph reaches past the template's, with a head the template
+    /// does not have (a Songti serif): the end cap's key points snap short of it onto the sides,
+    /// but freed from them the cap follows the outline round the head. The freed fit runs along
+    /// more of the stroke's own outline, which is how the fit chooses between the two.
+    #[test]
+    fn a_freed_end_cap_follows_a_head_the_template_lacks() {
+        // The glyph: a bar 40 wide up to y = 270, with a head reaching right to x = 55 at its
+        // top.
+        let glyph = glyph_of(&[
+            square(0.0, 0.0, 40.0, 270.0),
+            square(0.0, 255.0, 55.0, 270.0),
+        ]);
+        // Carried as a bar ending at y = 240 under a round cap, counter-clockwise from the
+        // bottom left; key points at the bottom corners, along the sides and round the cap.
+        let carried: Polygon = [
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (40.0, 80.0),
+            (40.0, 160.0),
+            (40.0, 240.0),
+            (30.0, 255.0),
+            (20.0, 260.0),
+            (10.0, 255.0),
+            (0.0, 240.0),
+            (0.0, 160.0),
+            (0.0, 80.0),
+        ]
+        .map(|(x, y)| Point::new(x, y))
+        .to_vec();
+        let n = carried.len();
+        let key_points: Vec<u16> = vec![0, 1, 3, 4, 5, 6, 7, 8, 9];
+        // The carried median's ends: the cap's three key points lie within the radius of its
+        // top end, the corners beside them do not.
+        let ends = [Point::new(20.0, 5.0), Point::new(20.0, 250.0)];
+        let cap: Vec<usize> = (0..n)
+            .filter(|&v| ends.iter().any(|e| (carried[v] - *e).hypot() < CAP_RADIUS))
+            .collect();
+        assert_eq!(cap, vec![5, 6, 7]);
+        let run = ((0..n).collect(), true);
+        let fit = |free: &[Point]| {
+            fit_on(
+                &glyph,
+                &carried,
+                &run,
+                &key_points,
+                free,
+                &|_| true,
+                &|_| true,
+                true,
+            )
+            .0
+        };
+        let (pinned, freed) = (fit(&[]), fit(&ends));
+        assert!(is_simple(&pinned) && is_simple(&freed));
+        let (a, b) = (
+            iou(&[pinned.clone()], &glyph.contours),
+            iou(&[freed.clone()], &glyph.contours),
+        );
+        assert!(b > a + 0.015, "IoU pinned {a:.4}, freed {b:.4}");
+        assert!(
+            freed.iter().any(|p| p.x > 54.0),
+            "the freed cap reaches the head's end"
+        );
+        // Every sample is this stroke's: the freed fit runs along more of them.
+        let samples = Samples::new(&glyph);
+        let labels = vec![Some(0u16); samples.pts.len()];
+        let grid = SampleGrid::new(&samples, 16.0);
+        let along = |p: &Polygon| along_own(p, 0, &labels, &grid, &samples);
+        assert!(
+            along(&freed) > along(&pinned),
+            "{} vs {}",
+            along(&freed),
+            along(&pinned)
+        );
     }
 
     /// A run whose end was not found continues along the outline past its last anchor; where
@@ -2122,6 +2286,7 @@ mod tests {
                 &carried,
                 &runs[0],
                 &key_points,
+                &[],
                 &|p| p.x < 99.5 && (129.0..=171.0).contains(&p.y),
                 &|p| p.x < 50.0,
                 stop_tails,
