@@ -1676,7 +1676,12 @@ fn register_and_fit(
         }
         let normals = vertex_normals(c);
         // Snap a point to the stroke's own samples (normal-aware); returns the sample index.
+        // Every fit of the stroke snaps the same anchors again: the answers are kept.
+        let snapped: std::cell::RefCell<Vec<(Point, Vec2, Option<usize>)>> = Default::default();
         let snap = |p: Point, nrm: Vec2| -> Option<usize> {
+            if let Some(&(_, _, i)) = snapped.borrow().iter().find(|e| e.0 == p && e.1 == nrm) {
+                return i;
+            }
             let mut best: Option<(f64, usize)> = None;
             for &i in &by_stroke[s] {
                 let d2 = (samples.pts[i] - p).hypot2();
@@ -1689,7 +1694,9 @@ fn register_and_fit(
                     best = Some((cost, i));
                 }
             }
-            best.map(|b| b.1)
+            let i = best.map(|b| b.1);
+            snapped.borrow_mut().push((p, nrm, i));
+            i
         };
         // A sample labelled to another stroke, or to none, is not this stroke's outline.
         let claim = |i: usize| match labels[i] {
@@ -1708,6 +1715,48 @@ fn register_and_fit(
         // SungtiL 0.9569 → 0.9581. Stopped tails alone, never walking on when they cross
         // themselves: 91.93 % strong, but WenQuanYi 0.9779 and SungtiL 0.9556 (a stroke
         // longer than the field carried it folds back on itself).
+        // Each candidate is judged with its hidden runs following the visible points at their
+        // ends, as they will: judged with hidden parts where the field left them, a good fit
+        // of the visible outline can seem to cross them.
+        // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
+        // with much of its area outside has snapped across a counter or onto another stroke.
+        // The same candidate is often judged twice (when chosen, and again below, or in both of
+        // the fits below); the last few verdicts are kept, since the area measure behind them
+        // is the costly part.
+        let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
+        let ok = |p: &[Point]| {
+            if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
+                return *v;
+            }
+            let v = is_simple(p)
+                && signed_area(p) > 0.0
+                && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
+            let mut cache = verdicts.borrow_mut();
+            if cache.len() >= 8 {
+                cache.remove(0);
+            }
+            cache.push((p.to_vec(), v));
+            v
+        };
+        let in_glyph = |p: Point| glyph.winding(p) != 0;
+        let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
+            let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
+            if ok(&followed) {
+                Some(followed)
+            } else if ok(&p) {
+                Some(p)
+            } else {
+                None
+            }
+        };
+        // What stands in for a failed fit: the median swept with the glyph's width, or failing
+        // that the carried template stroke (the same for both fits).
+        let stand_in = std::cell::OnceCell::new();
+        let make_stand_in = || {
+            sweep(c, &medians[s], &st.visible, outline, &glyph)
+                .filter(|p| ok(p))
+                .unwrap_or_else(|| c.clone())
+        };
         let fit_stroke = |free_caps: &[Point]| -> (Vec<Point>, bool) {
             let runs = visible_runs(&st.visible);
             let fit_runs = |stop_tails: bool| -> (Vec<Vec<Point>>, bool) {
@@ -1746,39 +1795,6 @@ fn register_and_fit(
                 }
                 o
             };
-            // Each candidate is judged with its hidden runs following the visible points at their
-            // ends, as they will: judged with hidden parts where the field left them, a good fit
-            // of the visible outline can seem to cross them.
-            // A stroke lies inside its glyph (its hidden parts under other strokes, too): a fit
-            // with much of its area outside has snapped across a counter or onto another stroke.
-            // The same candidate is often judged twice (when chosen, and again below); the last
-            // few verdicts are kept, since the area measure behind them is the costly part.
-            let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
-            let ok = |p: &[Point]| {
-                if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
-                    return *v;
-                }
-                let v = is_simple(p)
-                    && signed_area(p) > 0.0
-                    && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
-                let mut cache = verdicts.borrow_mut();
-                if cache.len() >= 4 {
-                    cache.remove(0);
-                }
-                cache.push((p.to_vec(), v));
-                v
-            };
-            let in_glyph = |p: Point| glyph.winding(p) != 0;
-            let settle = |p: Vec<Point>| -> Option<Vec<Point>> {
-                let followed = follow_hidden(c, &normals, &p, &st.visible, &in_glyph);
-                if ok(&followed) {
-                    Some(followed)
-                } else if ok(&p) {
-                    Some(p)
-                } else {
-                    None
-                }
-            };
             let mut reverted = false;
             let first = settle(combine(None, &stopped_runs));
             // The walking tails, only where a stopped one made the fit fail; the runs are the same
@@ -1812,13 +1828,7 @@ fn register_and_fit(
                     }
                 }
             };
-            // What stands in for a failed fit: the median swept with the glyph's width, or failing
-            // that the carried template stroke.
-            let stand_in = || {
-                sweep(c, &medians[s], &st.visible, outline, &glyph)
-                    .filter(|p| ok(p))
-                    .unwrap_or_else(|| c.clone())
-            };
+            let stand_in = || stand_in.get_or_init(make_stand_in).clone();
             if !is_simple(&out) || signed_area(&out) <= 0.0 {
                 out = stand_in();
             } else if out == *c || !ok(&out) {
