@@ -14,7 +14,10 @@
 //!    across the join instead, see [`Samples::way`]); hidden points follow the visible ones,
 //!    growing with a stroke wider than the template's ([`follow_hidden`]). A stroke whose
 //!    outline cannot be fitted that way is rebuilt as its registered median swept with the
-//!    glyph's own width (`sweep`), and only failing that kept as the field carried it.
+//!    glyph's own width (`sweep`), and only failing that kept as the field carried it. Each
+//!    stroke is fitted twice, with its end caps' key points and without them (the cap then
+//!    follows this font's outline between the key points beside it), and the fit that runs
+//!    along more of the stroke's own outline is kept ([`along_own`]).
 //!
 //! The result has one polygon per template stroke with exactly the template's vertex count, so
 //! two fonts decomposed against the same template are compatible by construction.
