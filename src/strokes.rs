@@ -1752,6 +1752,7 @@ fn register_and_fit(
                 None
             }
         };
+        let runs = visible_runs(&st.visible);
         // What stands in for a failed fit: the median swept with the glyph's width, or failing
         // that the carried template stroke (the same for both fits).
         let stand_in = std::cell::OnceCell::new();
@@ -1761,7 +1762,6 @@ fn register_and_fit(
                 .unwrap_or_else(|| c.clone())
         };
         let fit_stroke = |free_caps: &[Point]| -> (Vec<Point>, bool) {
-            let runs = visible_runs(&st.visible);
             let fit_runs = |stop_tails: bool| -> (Vec<Vec<Point>>, bool) {
                 let mut stopped = false;
                 let fitted = runs
