@@ -82,7 +82,7 @@ fn the_template_font_is_cut_into_the_template_strokes() {
     );
     // Each recovered stroke lies on its template stroke. The font's units are the template's, so
     // the truth in the placed frame is the template stroke under the same placement. The issue
-    // asks for a mean of at least 0.95 (measured: 0.965 on this subset, 0.968 on the full font).
+    // asks for a mean of at least 0.95 (measured: 0.980 on this subset, 0.982 on the full font).
     let mut stroke_ious = Vec::new();
     for r in &results {
         let (Some(t), Ok(d)) = (&r.template, &r.result) else {
@@ -105,15 +105,15 @@ fn the_template_font_is_cut_into_the_template_strokes() {
     );
 }
 
-/// Fonts unlike the templates' Kaiti, held to the issue's 0.97 / 0.90 where they reach it.
-/// Measured on these subsets: WenQuanYi 0.9754 / 0.9007 (its 5th percentile floor is 0.895, as
-/// a few glyphs' registration can turn on the last bits of a matrix kernel that differs between
-/// CPUs), FandolHei 0.9754 / 0.9179; SungtiL 0.9535 / 0.8687 does not reach it and has a
-/// regression floor just under its figures.
+/// Fonts unlike the templates' Kaiti, held to the issue's 0.97 / 0.90 and above, to floors
+/// a little under their measured figures (the 5th percentile with some room, as a few glyphs'
+/// registration can turn on the last bits of a matrix kernel that differs between CPUs).
+/// Measured on these subsets: WenQuanYi 0.9831 / 0.9229, FandolHei 0.9836 / 0.9346; SungtiL
+/// 0.9649 / 0.8834 does not reach the issue's figures and has a regression floor.
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
     for (name, mean_floor, p5_floor) in
-        [(HEI, 0.97, 0.895), (FANDOL, 0.97, 0.90), (SONG, 0.95, 0.86)]
+        [(HEI, 0.975, 0.91), (FANDOL, 0.975, 0.925), (SONG, 0.958, 0.875)]
     {
         let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
