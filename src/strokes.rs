@@ -122,10 +122,10 @@ pub struct Decomposition {
 pub struct DecomposeParams {
     pub affine: CpdParams,
     pub nonrigid: CpdParams,
-    /// A second registration (affine, non-rigid) tried when the first one's strokes
-    /// reconstruct the glyph with an IoU below `retry_below`; the better of the two is kept.
+    /// Further registrations (affine, non-rigid), each tried in turn while the best one's
+    /// strokes so far reconstruct the glyph with an IoU below `retry_below`; the best is kept.
     /// CPD finds a local optimum, and a glyph far from its template can fall into a wrong one.
-    pub retry: Option<(CpdParams, CpdParams)>,
+    pub retry: [Option<(CpdParams, CpdParams)>; 2],
     pub retry_below: f64,
 }
 
@@ -169,16 +169,32 @@ impl Default for DecomposeParams {
             // Measured on the first 1000 hanzi of WenQuanYi Micro Hei and AR PL SungtiL GB it
             // raises the IoU mean by 0.004 and 0.005 and the 5th percentile by 0.02 for 10 %
             // more time; as the first try it does worse than the pair together.
-            retry: Some((
-                CpdParams {
-                    ridge: 0.1,
-                    ..affine
-                },
-                CpdParams {
-                    lambda: 4.0,
-                    ..nonrigid
-                },
-            )),
+            //
+            // The third, where the second has not helped either, makes the field more local
+            // (β 0.5) to follow a radical drawn unlike the template's (a Songti 阝 or 口).
+            // Measured on the first 1500 hanzi against two tries: reconstruction IoU SungtiL
+            // 0.9674 → 0.9696 (p5 0.9018 → 0.9095, min 0.7286 → 0.7789), WenQuanYi 0.9832 →
+            // 0.9839 (p5 0.9291 → 0.9310), FandolHei 0.9834 → 0.9843 (p5 0.9343 → 0.9372);
+            // synthetic (1500) unchanged. β 0.3–0.7 and λ 1–4 do about as well.
+            retry: [
+                Some((
+                    CpdParams {
+                        ridge: 0.1,
+                        ..affine
+                    },
+                    CpdParams {
+                        lambda: 4.0,
+                        ..nonrigid
+                    },
+                )),
+                Some((
+                    affine,
+                    CpdParams {
+                        beta: 0.5,
+                        ..nonrigid
+                    },
+                )),
+            ],
             retry_below: 0.9,
         }
     }
@@ -1552,8 +1568,11 @@ pub fn decompose(
         return Err(DecomposeError::NoSkeleton);
     }
     let mut best = register_and_fit(template, outline, &skel, &params.affine, &params.nonrigid);
-    if let Some((affine, nonrigid)) = params.retry.filter(|_| best.iou < params.retry_below) {
-        let other = register_and_fit(template, outline, &skel, &affine, &nonrigid);
+    for (affine, nonrigid) in params.retry.iter().flatten() {
+        if best.iou >= params.retry_below {
+            break;
+        }
+        let other = register_and_fit(template, outline, &skel, affine, nonrigid);
         let spent = [best.timings, other.timings];
         if other.iou > best.iou {
             best = other;

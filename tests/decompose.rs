@@ -112,9 +112,11 @@ fn the_template_font_is_cut_into_the_template_strokes() {
 /// 0.9649 / 0.8834 does not reach the figures and has a regression floor.
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
-    for (name, mean_floor, p5_floor) in
-        [(HEI, 0.975, 0.91), (FANDOL, 0.975, 0.925), (SONG, 0.958, 0.875)]
-    {
+    for (name, mean_floor, p5_floor) in [
+        (HEI, 0.975, 0.91),
+        (FANDOL, 0.975, 0.925),
+        (SONG, 0.958, 0.875),
+    ] {
         let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let p5 = percentile(&ious, 5.0);
