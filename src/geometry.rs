@@ -224,8 +224,8 @@ fn rings_near(
 
 /// Area shared by the polygon `p` (non-zero fill) and the region `rings` (simple,
 /// non-overlapping contours, holes reversed — a union); contours whose bounding boxes miss
-/// `p`'s are skipped, the rest clipped to that box. Measured by [`crate::boolean_area`], with an overlay only where that
-/// finds its crossings inconsistent.
+/// `p`'s are skipped, the rest clipped to that box. Measured by [`crate::boolean_area`], with
+/// an overlay only where that finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
     // Only the rings' part inside p's box (a margin wide) matters, and the measure's cost

@@ -117,7 +117,7 @@ pub struct Decomposition {
     pub iterations: [usize; 2],
 }
 
-/// Parameters of the two registrations.
+/// Parameters of the registrations.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DecomposeParams {
     pub affine: CpdParams,
@@ -388,6 +388,11 @@ const ON_OUTLINE: f64 = 1.5;
 /// Key points this near a carried median's end (template units) shape the stroke's end cap:
 /// see [`register_and_fit`], where a stroke is fitted with and without them.
 const CAP_RADIUS: f64 = 20.0;
+
+/// Whether `p` lies in an end cap: within [`CAP_RADIUS`] of one of the median's `ends`.
+fn in_cap(p: Point, ends: &[Point]) -> bool {
+    ends.iter().any(|e| (p - *e).hypot() < CAP_RADIUS)
+}
 
 /// A foreign stretch of outline this much longer than twice its chord is a detour round
 /// another stroke (template units).
@@ -1184,14 +1189,9 @@ fn fit_run(
     let m = idx.len();
     let is_key = |v: usize| key_points.binary_search(&(v as u16)).is_ok();
     let mut anchors: Vec<(usize, usize)> = Vec::new(); // (position in run, sample)
-    let in_cap = |v: usize| {
-        free_caps
-            .iter()
-            .any(|q| (carried[v] - *q).hypot() < CAP_RADIUS)
-    };
     for (k, &v) in idx.iter().enumerate() {
         let end = !closed && (k == 0 || k + 1 == m);
-        if (is_key(v) && !in_cap(v)) || end {
+        if (is_key(v) && !in_cap(carried[v], free_caps)) || end {
             if let Some(sm) = snap(carried[v], normals[v]) {
                 anchors.push((k, sm));
             }
@@ -1890,10 +1890,7 @@ fn register_and_fit(
         // its corners. A radius of 10 gains half as much; 25 as much as 20.
         let (mut out, mut reverted) = fit_stroke(&[]);
         let ends = [medians[s][0], medians[s][medians[s].len() - 1]];
-        let has_cap = st.key_points.iter().any(|&k| {
-            ends.iter()
-                .any(|e| (c[k as usize] - *e).hypot() < CAP_RADIUS)
-        });
+        let has_cap = st.key_points.iter().any(|&k| in_cap(c[k as usize], &ends));
         if has_cap {
             let (free, free_reverted) = fit_stroke(&ends);
             if free != out {
@@ -2253,9 +2250,7 @@ mod tests {
         // The carried median's ends: the cap's three key points lie within the radius of its
         // top end, the corners beside them do not.
         let ends = [Point::new(20.0, 5.0), Point::new(20.0, 250.0)];
-        let cap: Vec<usize> = (0..n)
-            .filter(|&v| ends.iter().any(|e| (carried[v] - *e).hypot() < CAP_RADIUS))
-            .collect();
+        let cap: Vec<usize> = (0..n).filter(|&v| in_cap(carried[v], &ends)).collect();
         assert_eq!(cap, vec![5, 6, 7]);
         let run = ((0..n).collect(), true);
         let fit = |free: &[Point]| {
