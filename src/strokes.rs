@@ -1891,16 +1891,15 @@ fn register_and_fit(
         let (mut out, mut reverted) = fit_stroke(&[]);
         let ends = [medians[s][0], medians[s][medians[s].len() - 1]];
         let has_cap = st.key_points.iter().any(|&k| in_cap(c[k as usize], &ends));
-        if has_cap {
+        // A pinned fit that already runs along every one of the stroke's own samples cannot
+        // be bettered: the freed fit is not made (a quarter of KaitiM's strokes with a cap).
+        let own = s as u16;
+        let pinned_along = has_cap.then(|| along_own(&out, own, &labels, &grid, &samples));
+        if let Some(pinned) = pinned_along.filter(|&a| a < by_stroke[s].len()) {
             let (free, free_reverted) = fit_stroke(&ends);
-            if free != out {
-                let own = s as u16;
-                if along_own(&free, own, &labels, &grid, &samples)
-                    > along_own(&out, own, &labels, &grid, &samples)
-                {
-                    out = free;
-                    reverted = free_reverted;
-                }
+            if free != out && along_own(&free, own, &labels, &grid, &samples) > pinned {
+                out = free;
+                reverted = free_reverted;
             }
         }
         if reverted {
