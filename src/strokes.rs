@@ -611,14 +611,14 @@ fn clamp_inside(
 ) -> Vec<Point> {
     poly.iter()
         .map(|&p| {
-            let Some(q) = grid.nearest(samples, p) else {
+            // Inside, or on the outline already (within a unit): stays. The winding number is
+            // the cheaper question and settles most vertices.
+            if glyph.winding(p) != 0 {
                 return p;
-            };
-            // On the outline already (within a unit), or inside: stays.
-            if (q - p).hypot2() < 1.0 || glyph.winding(p) != 0 {
-                p
-            } else {
-                q
+            }
+            match grid.nearest(samples, p) {
+                Some(q) if (q - p).hypot2() >= 1.0 => q,
+                _ => p,
             }
         })
         .collect()
@@ -652,13 +652,14 @@ fn push_out(
             if !vis {
                 return p;
             }
+            // Outside, or on the outline already (within two units): stays.
+            if glyph.winding(p) == 0 {
+                return p;
+            }
             if let Some(q) = grid.nearest(samples, p) {
                 if (q - p).hypot() <= 2.0 {
                     return p;
                 }
-            }
-            if glyph.winding(p) == 0 {
-                return p;
             }
             let mut best: Option<(f64, Point)> = None;
             grid.within(p, PUSH_DISTANCE, |i| {
