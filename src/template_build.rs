@@ -622,34 +622,59 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 
 /// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
 /// points. The edges are swept in order of their left ends, so only pairs whose x-ranges
-/// overlap are tested (about O(n log n) for a stroke, where testing every pair is O(n²)).
+/// overlap are tested (about O(n log n) for a stroke, where testing every pair is O(n²)); of
+/// those, pairs whose y-ranges miss are rejected from the edges' stored extents, before their
+/// points are read. The answer does not depend on the order of edges with equal left ends.
 pub fn is_simple(poly: &[Point]) -> bool {
+    /// An edge's extent, its left end also as a key that sorts as the number does (IEEE
+    /// total order, compared as an integer), and its first vertex.
+    struct Extent {
+        key: u64,
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        i: usize,
+    }
     let n = poly.len();
     if n < 3 {
         return false;
     }
-    let edge = |i: usize| (poly[i], poly[(i + 1) % n]);
-    let mut order: Vec<(f64, f64, usize)> = Vec::with_capacity(n);
+    let edge = |i: usize| (poly[i], poly[if i + 1 == n { 0 } else { i + 1 }]);
+    let mut order: Vec<Extent> = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = edge(i);
         if a == b {
             return false;
         }
-        order.push((a.x.min(b.x), a.x.max(b.x), i));
+        let bits = a.x.min(b.x).to_bits();
+        order.push(Extent {
+            key: if bits >> 63 == 1 { !bits } else { bits | 1 << 63 },
+            x0: a.x.min(b.x),
+            x1: a.x.max(b.x),
+            y0: a.y.min(b.y),
+            y1: a.y.max(b.y),
+            i,
+        });
     }
-    order.sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.2.cmp(&q.2)));
-    for (k, &(_, right, i)) in order.iter().enumerate() {
-        let (a, b) = edge(i);
-        for &(left, _, j) in &order[k + 1..] {
-            if left > right {
+    order.sort_unstable_by_key(|e| e.key);
+    for (k, e) in order.iter().enumerate() {
+        let (a, b) = edge(e.i);
+        for f in &order[k + 1..] {
+            if f.x0 > e.x1 {
                 break;
             }
-            let (lo, hi) = (i.min(j), i.max(j));
+            // The x-ranges overlap (f starts within e), so where the y-ranges do too this is
+            // the bounding-box test of `segments_meet` passed.
+            if f.y0 > e.y1 || f.y1 < e.y0 {
+                continue;
+            }
+            let (lo, hi) = (e.i.min(f.i), e.i.max(f.i));
             if hi == lo + 1 || (lo == 0 && hi == n - 1) {
                 continue;
             }
-            let (c, d) = edge(j);
-            if segments_meet(a, b, c, d) {
+            let (c, d) = edge(f.i);
+            if segments_cross(a, b, c, d) {
                 return false;
             }
         }
