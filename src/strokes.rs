@@ -564,8 +564,10 @@ impl EdgeGrid {
     }
 
     fn cell_of(&self, p: Point) -> (usize, usize) {
-        let cx = ((p.x - self.origin.x) / self.cell).floor().max(0.0) as usize;
-        let cy = ((p.y - self.origin.y) / self.cell).floor().max(0.0) as usize;
+        // The cast truncates and takes negatives to 0: the floor, clamped at 0, without a call
+        // to libm (the baseline x86-64 target has no rounding instruction).
+        let cx = ((p.x - self.origin.x) / self.cell) as usize;
+        let cy = ((p.y - self.origin.y) / self.cell) as usize;
         (cx.min(self.cols - 1), cy.min(self.rows - 1))
     }
 
@@ -903,6 +905,12 @@ fn signed_inside(t: &[Point; 3], contours: &[Polygon]) -> f64 {
     }
 }
 
+/// ⌊v⌋ as an integer (saturating), as `v.floor() as i64` gives it, without a call to libm.
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t.saturating_sub((v < t as f64) as i64)
+}
+
 /// A uniform grid over the outline samples for nearest-sample queries.
 struct SampleGrid {
     origin: Point,
@@ -947,8 +955,7 @@ impl SampleGrid {
         if self.cols == 0 {
             return;
         }
-        let cell =
-            |v: f64, o: f64, n: usize| (((v - o) / self.cell).floor().max(0.0) as usize).min(n - 1);
+        let cell = |v: f64, o: f64, n: usize| (((v - o) / self.cell) as usize).min(n - 1); // see EdgeGrid::cell_of
         let (cx0, cx1) = (
             cell(p.x - r, self.origin.x, self.cols),
             cell(p.x + r, self.origin.x, self.cols),
@@ -971,8 +978,8 @@ impl SampleGrid {
         if self.cols == 0 {
             return None;
         }
-        let cx = ((p.x - self.origin.x) / self.cell).floor() as i64;
-        let cy = ((p.y - self.origin.y) / self.cell).floor() as i64;
+        let cx = floor_i64((p.x - self.origin.x) / self.cell);
+        let cy = floor_i64((p.y - self.origin.y) / self.cell);
         let mut best: Option<(f64, Point)> = None;
         for r in 0..(self.cols.max(self.rows) as i64 + 2) {
             for gy in cy - r..=cy + r {

@@ -649,7 +649,11 @@ pub fn is_simple(poly: &[Point]) -> bool {
         }
         let bits = a.x.min(b.x).to_bits();
         order.push(Extent {
-            key: if bits >> 63 == 1 { !bits } else { bits | 1 << 63 },
+            key: if bits >> 63 == 1 {
+                !bits
+            } else {
+                bits | 1 << 63
+            },
             x0: a.x.min(b.x),
             x1: a.x.max(b.x),
             y0: a.y.min(b.y),
