@@ -388,6 +388,34 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) ->
     }
 }
 
+/// Aᵀ·[x y] for a column-major m × k matrix A: k × 2, each entry one dot product of a column.
+fn tr_mul2(a: &DMatrix<f64>, x: &[f64], y: &[f64]) -> DMatrix<f64> {
+    let m = a.nrows();
+    let mut out = DMatrix::zeros(a.ncols(), 2);
+    for (j, col) in a.as_slice().chunks_exact(m).enumerate() {
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for ((c, u), v) in col.iter().zip(x).zip(y) {
+            sx += c * u;
+            sy += c * v;
+        }
+        out[(j, 0)] = sx;
+        out[(j, 1)] = sy;
+    }
+    out
+}
+
+/// [x y] −= A·Z for a column-major m × k matrix A and k × 2 matrix Z, a column of A at a time.
+fn mul2_sub(a: &DMatrix<f64>, z: &DMatrix<f64>, x: &mut [f64], y: &mut [f64]) {
+    let m = a.nrows();
+    for (j, col) in a.as_slice().chunks_exact(m).enumerate() {
+        let (zx, zy) = (z[(j, 0)], z[(j, 1)]);
+        for ((c, u), v) in col.iter().zip(x.iter_mut()).zip(y.iter_mut()) {
+            *u -= c * zx;
+            *v -= c * zy;
+        }
+    }
+}
+
 /// A low-rank factor L (M×r, r ≤ `rank`) with G ≈ LLᵀ, for a symmetric positive
 /// semi-definite G: Cholesky with the largest remaining diagonal as pivot, stopped at `rank`
 /// columns or once the remaining diagonal sums to less than 1e-10 of G's trace. The Gaussian
@@ -510,6 +538,7 @@ pub fn nonrigid(
     // Low-rank kernel G ≈ LLᵀ (pivoted Cholesky, rank ≤ k).
     let l = pivoted_cholesky(&g, params.rank.clamp(1, m));
     let k = l.ncols();
+    let lt = l.transpose();
 
     let mut ty = ys.clone();
     let mut w = DMatrix::<f64>::zeros(m, 2);
@@ -519,26 +548,30 @@ pub fn nonrigid(
         // Woodbury, W = (1/s)[R' − D·L(s + LᵀD L)⁻¹LᵀR'], R' = PX − D·Y.
         let sl = params.lambda * sigma2;
         let pxs = &post.px;
-        let r = DMatrix::from_fn(m, 2, |i, c| {
-            let d = pxs[i] - ys[i] * post.p1[i];
-            if c == 0 {
-                d.x
-            } else {
-                d.y
-            }
-        });
+        let (rx, ry): (Vec<f64>, Vec<f64>) = (0..m)
+            .map(|i| {
+                let d = pxs[i] - ys[i] * post.p1[i];
+                (d.x, d.y)
+            })
+            .unzip();
         let dl = DMatrix::from_fn(m, k, |i, j| l[(i, j)] * post.p1[i]);
-        let mut inner = l.transpose() * &dl;
+        let mut inner = &lt * &dl;
         for j in 0..k {
             inner[(j, j)] += sl;
         }
-        let z = inner.cholesky()?.solve(&(l.transpose() * &r));
-        w = (r - dl * z) / sl;
+        // The products with two columns, by hand on the column-major factors: nalgebra's
+        // general product is made for larger ones.
+        let z = inner.cholesky()?.solve(&tr_mul2(&l, &rx, &ry));
+        let (mut wx, mut wy) = (rx, ry);
+        mul2_sub(&dl, &z, &mut wx, &mut wy);
+        for v in wx.iter_mut().chain(wy.iter_mut()) {
+            *v /= sl;
+        }
         // T = Y + G·W with the low-rank G.
-        let gw = &l * (l.transpose() * &w);
-        let moved: Vec<Vec2> = (0..m)
-            .map(|i| ys[i] + Vec2::new(gw[(i, 0)], gw[(i, 1)]))
-            .collect();
+        let (mut gx, mut gy) = (vec![0.0; m], vec![0.0; m]);
+        mul2_sub(&l, &(-tr_mul2(&l, &wx, &wy)), &mut gx, &mut gy);
+        w = DMatrix::from_fn(m, 2, |i, c| if c == 0 { wx[i] } else { wy[i] });
+        let moved: Vec<Vec2> = (0..m).map(|i| ys[i] + Vec2::new(gx[i], gy[i])).collect();
         // σ² update (Fig. 4).
         let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| v.hypot2() * p).sum();
         let pxt: f64 = (0..m).map(|i| pxs[i].dot(moved[i])).sum();
