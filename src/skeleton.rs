@@ -77,14 +77,21 @@ fn key(a: u32, b: u32) -> (u32, u32) {
 /// triangles' centres, numbered densely (edges first, in order of their corner indices; then
 /// centres, in triangle order), so that every walk below visits them in a fixed order.
 pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
-    // Internal edges: a triangle edge that a second triangle shares, found by sorting.
-    let mut half: Vec<((u32, u32), u32)> = Vec::with_capacity(tris.len() * 3);
+    // Internal edges: a triangle edge that a second triangle shares, found by sorting. Each
+    // side is packed into one integer (its corners, low first, then its own index), which
+    // sorts as the triple does and compares in a few instructions.
+    let mut packed: Vec<u128> = Vec::with_capacity(tris.len() * 3);
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
-            half.push((key(tri[k], tri[(k + 1) % 3]), (t * 3 + k) as u32));
+            let (a, b) = key(tri[k], tri[(k + 1) % 3]);
+            packed.push((a as u128) << 64 | (b as u128) << 32 | (t * 3 + k) as u128);
         }
     }
-    half.sort_unstable();
+    packed.sort_unstable();
+    let half: Vec<((u32, u32), u32)> = packed
+        .iter()
+        .map(|&v| (((v >> 64) as u32, (v >> 32) as u32), v as u32))
+        .collect();
     const NONE: u32 = u32::MAX;
     // Per triangle side (t·3 + k): the node of its internal edge, or NONE.
     let mut side_node = vec![NONE; tris.len() * 3];
