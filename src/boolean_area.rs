@@ -139,7 +139,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     let max_x = |e: &Edge| e.a.x.max(e.b.x);
     let (ax0, ay0, ax1, ay1) =
         crate::geometry::bbox(edges.iter().filter(|e| e.set == Set::A).map(|e| &e.a));
-    let mut order: Vec<(f64, u32)> = edges
+    let mut order = edges
         .iter()
         .enumerate()
         .filter(|(_, e)| {
@@ -149,9 +149,14 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
                     && e.a.y.max(e.b.y) >= ay0
                     && e.a.y.min(e.b.y) <= ay1)
         })
-        .map(|(k, e)| (min_x(e), k as u32))
+        .map(|(k, e)| (crate::geometry::total_key(min_x(e)) as u128) << 32 | k as u128)
+        .collect::<Vec<u128>>();
+    // By left end, then index: one integer sort of the two packed.
+    order.sort_unstable();
+    let order: Vec<(f64, u32)> = order
+        .into_iter()
+        .map(|v| (min_x(&edges[v as u32 as usize]), v as u32))
         .collect();
-    order.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     // (edge, parameter, point, set crossed, winding change, node): the node names the crossing
     // point, the same for both edges, so that the gaps' contours can be linked up there.
     let mut crossings: Vec<(u32, f64, Point, Set, i32, u32)> = Vec::new();

@@ -222,6 +222,17 @@ fn rings_near(
     })
 }
 
+/// An integer that sorts as `x` does in IEEE total order ([`f64::total_cmp`]), for packing a
+/// coordinate with an index into one key that compares in a few instructions.
+pub fn total_key(x: f64) -> u64 {
+    let bits = x.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | 1 << 63
+    }
+}
+
 /// Area shared by the polygon `p` (non-zero fill) and the region `rings` (simple,
 /// non-overlapping contours, holes reversed — a union); contours whose bounding boxes miss
 /// `p`'s are skipped, the rest clipped to that box. Measured by [`crate::boolean_area`], with

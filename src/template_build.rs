@@ -647,13 +647,8 @@ pub fn is_simple(poly: &[Point]) -> bool {
         if a == b {
             return false;
         }
-        let bits = a.x.min(b.x).to_bits();
         order.push(Extent {
-            key: if bits >> 63 == 1 {
-                !bits
-            } else {
-                bits | 1 << 63
-            },
+            key: crate::geometry::total_key(a.x.min(b.x)),
             x0: a.x.min(b.x),
             x1: a.x.max(b.x),
             y0: a.y.min(b.y),
