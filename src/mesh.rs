@@ -377,21 +377,21 @@ fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3
     if n < 3 || b.len() != n {
         return Err(Vec::new());
     }
+    let (sa, sb) = (signed_area(a), signed_area(b));
+    let mirrored = sa * sb <= 0.0; // then no triangulation can fit both
+    // Each polygon's own triangulation in turn; the second is made only if the first does
+    // not fit both.
     let mut own = Vec::new();
     for p in [a, b] {
         if let Ok(tris) = triangulate_polygon(p) {
+            if !mirrored && tris.iter().all(|t| valid_in(a, b, t)) {
+                return Ok(tris);
+            }
             own.push(tris);
         }
     }
-    let (sa, sb) = (signed_area(a), signed_area(b));
-    if sa * sb <= 0.0 {
-        return Err(own); // one is the other's mirror image: no triangulation can fit both
-    }
-    if let Some(k) = own
-        .iter()
-        .position(|tris| tris.iter().all(|t| valid_in(a, b, t)))
-    {
-        return Ok(own.swap_remove(k));
+    if mirrored {
+        return Err(own);
     }
     ear_clip_both(a, b, sa < 0.0).ok_or(own)
 }
