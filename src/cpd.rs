@@ -567,7 +567,7 @@ pub fn nonrigid(
         for v in wx.iter_mut().chain(wy.iter_mut()) {
             *v /= sl;
         }
-        // T = Y + G·W with the low-rank G.
+        // T = Y + G·W with the low-rank G: G·W = L·(LᵀW), made as 0 − L·(−LᵀW).
         let (mut gx, mut gy) = (vec![0.0; m], vec![0.0; m]);
         mul2_sub(&l, &(-tr_mul2(&l, &wx, &wy)), &mut gx, &mut gy);
         w = DMatrix::from_fn(m, 2, |i, c| if c == 0 { wx[i] } else { wy[i] });
