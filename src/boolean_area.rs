@@ -151,20 +151,18 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         })
         .map(|(k, e)| (crate::geometry::total_key(min_x(e)) as u128) << 32 | k as u128)
         .collect::<Vec<u128>>();
-    // By left end, then index: one integer sort of the two packed.
+    // By left end, then index: one integer sort of the two packed (the index in the low bits).
     order.sort_unstable();
-    let order: Vec<(f64, u32)> = order
-        .into_iter()
-        .map(|v| (min_x(&edges[v as u32 as usize]), v as u32))
-        .collect();
     // (edge, parameter, point, set crossed, winding change, node): the node names the crossing
     // point, the same for both edges, so that the gaps' contours can be linked up there.
     let mut crossings: Vec<(u32, f64, Point, Set, i32, u32)> = Vec::new();
     // The edges of each set whose x-range reaches the sweep, with that range's end and their
     // y-range, kept beside the index so that most pairs are rejected without reading the edge.
     let mut active: [Vec<(f64, f64, f64, u32)>; 2] = [Vec::new(), Vec::new()];
-    for &(x, i) in &order {
+    for &v in &order {
+        let i = v as u32;
         let ei = &edges[i as usize];
+        let x = min_x(ei);
         let (y0, y1) = (ei.a.y.min(ei.b.y), ei.a.y.max(ei.b.y));
         for set in [Set::A, Set::B] {
             if set == Set::B && ei.set == Set::B {

@@ -404,14 +404,14 @@ fn tr_mul2(a: &DMatrix<f64>, x: &[f64], y: &[f64]) -> DMatrix<f64> {
     out
 }
 
-/// [x y] −= A·Z for a column-major m × k matrix A and k × 2 matrix Z, a column of A at a time.
-fn mul2_sub(a: &DMatrix<f64>, z: &DMatrix<f64>, x: &mut [f64], y: &mut [f64]) {
+/// [x y] += A·Z for a column-major m × k matrix A and k × 2 matrix Z, a column of A at a time.
+fn mul2_add(a: &DMatrix<f64>, z: &DMatrix<f64>, x: &mut [f64], y: &mut [f64]) {
     let m = a.nrows();
     for (j, col) in a.as_slice().chunks_exact(m).enumerate() {
         let (zx, zy) = (z[(j, 0)], z[(j, 1)]);
         for ((c, u), v) in col.iter().zip(x.iter_mut()).zip(y.iter_mut()) {
-            *u -= c * zx;
-            *v -= c * zy;
+            *u += c * zx;
+            *v += c * zy;
         }
     }
 }
@@ -541,7 +541,8 @@ pub fn nonrigid(
     let lt = l.transpose();
 
     let mut ty = ys.clone();
-    let mut w = DMatrix::<f64>::zeros(m, 2);
+    // The last M-step's W, for the field if the exact re-solve below fails.
+    let mut w = (vec![0.0; m], vec![0.0; m]);
     let stats = em(&xs, ys.clone(), params, s, |post, sigma2| {
         // M-step (non-rigid, paper Fig. 4): (G + s·D⁻¹)W = R with D = d(P1), s = λσ²,
         // R = d(P1)⁻¹PX − Y. Multiplied through by D, (D·G + s)W = PX − D·Y; with G ≈ LLᵀ and
@@ -563,14 +564,14 @@ pub fn nonrigid(
         // general product is made for larger ones.
         let z = inner.cholesky()?.solve(&tr_mul2(&l, &rx, &ry));
         let (mut wx, mut wy) = (rx, ry);
-        mul2_sub(&dl, &z, &mut wx, &mut wy);
+        mul2_add(&dl, &(-z), &mut wx, &mut wy);
         for v in wx.iter_mut().chain(wy.iter_mut()) {
             *v /= sl;
         }
-        // T = Y + G·W with the low-rank G: G·W = L·(LᵀW), made as 0 − L·(−LᵀW).
+        // T = Y + G·W with the low-rank G: G·W = L·(LᵀW).
         let (mut gx, mut gy) = (vec![0.0; m], vec![0.0; m]);
-        mul2_sub(&l, &(-tr_mul2(&l, &wx, &wy)), &mut gx, &mut gy);
-        w = DMatrix::from_fn(m, 2, |i, c| if c == 0 { wx[i] } else { wy[i] });
+        mul2_add(&l, &tr_mul2(&l, &wx, &wy), &mut gx, &mut gy);
+        w = (wx, wy);
         let moved: Vec<Vec2> = (0..m).map(|i| ys[i] + Vec2::new(gx[i], gy[i])).collect();
         // σ² update (Fig. 4).
         let xx: f64 = xs.iter().zip(&post.pt1).map(|(v, p)| v.hypot2() * p).sum();
@@ -595,7 +596,10 @@ pub fn nonrigid(
     for i in 0..m {
         greg[(i, i)] += 1e-8;
     }
-    let w_exact = greg.cholesky().map(|ch| ch.solve(&disp)).unwrap_or(w);
+    let w_exact = greg
+        .cholesky()
+        .map(|ch| ch.solve(&disp))
+        .unwrap_or_else(|| DMatrix::from_fn(m, 2, |i, c| if c == 0 { w.0[i] } else { w.1[i] }));
     let moved: Vec<Point> = ty.iter().map(|v| (*v * s + c).to_point()).collect();
     let def = Deformation {
         centre: c,

@@ -455,6 +455,29 @@ pub(crate) fn test_region() -> Vec<Polygon> {
 mod tests {
     use super::*;
 
+    /// The integer key orders numbers as `f64::total_cmp` does: negatives, both zeros,
+    /// subnormals and infinities included.
+    #[test]
+    fn total_key_sorts_as_total_order() {
+        let mut next = numbers(7);
+        let mut v: Vec<f64> = vec![
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MIN_POSITIVE / 4.0,
+            -f64::MIN_POSITIVE / 4.0,
+            1.0,
+            -1.0,
+        ];
+        v.extend((0..200).map(|_| (next() as f64 - 1e9) * 1e-3));
+        for a in &v {
+            for b in &v {
+                assert_eq!(total_key(*a).cmp(&total_key(*b)), a.total_cmp(b), "{a} {b}");
+            }
+        }
+    }
+
     #[test]
     fn areas_and_orientation() {
         let r = rect(0.0, 0.0, 4.0, 2.0);

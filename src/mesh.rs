@@ -378,7 +378,8 @@ fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3
         return Err(Vec::new());
     }
     let (sa, sb) = (signed_area(a), signed_area(b));
-    let mirrored = sa * sb <= 0.0; // then no triangulation can fit both
+    // Mirror images: then no triangulation can fit both.
+    let mirrored = sa * sb <= 0.0;
     // Each polygon's own triangulation in turn; the second is made only if the first does
     // not fit both.
     let mut own = Vec::new();

@@ -88,28 +88,26 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
         }
     }
     packed.sort_unstable();
-    let half: Vec<((u32, u32), u32)> = packed
-        .iter()
-        .map(|&v| (((v >> 64) as u32, (v >> 32) as u32), v as u32))
-        .collect();
+    let corners = |v: u128| ((v >> 64) as u32, (v >> 32) as u32);
+    let side = |v: u128| v as u32 as usize;
     const NONE: u32 = u32::MAX;
     // Per triangle side (t·3 + k): the node of its internal edge, or NONE.
     let mut side_node = vec![NONE; tris.len() * 3];
     let mut pos: Vec<Point> = Vec::new();
     let mut width: Vec<f64> = Vec::new();
     let mut i = 0;
-    while i < half.len() {
+    while i < packed.len() {
         let mut j = i + 1;
-        while j < half.len() && half[j].0 == half[i].0 {
+        while j < packed.len() && packed[j] >> 32 == packed[i] >> 32 {
             j += 1;
         }
         if j - i == 2 {
-            let (a, b) = half[i].0;
+            let (a, b) = corners(packed[i]);
             let id = pos.len() as u32;
             pos.push(pts[a as usize].midpoint(pts[b as usize]));
             width.push((pts[a as usize] - pts[b as usize]).hypot());
-            side_node[half[i].1 as usize] = id;
-            side_node[half[i + 1].1 as usize] = id;
+            side_node[side(packed[i])] = id;
+            side_node[side(packed[i + 1])] = id;
         }
         i = j;
     }

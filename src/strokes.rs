@@ -564,11 +564,10 @@ impl EdgeGrid {
     }
 
     fn cell_of(&self, p: Point) -> (usize, usize) {
-        // The cast truncates and takes negatives to 0: the floor, clamped at 0, without a call
-        // to libm (the baseline x86-64 target has no rounding instruction).
-        let cx = ((p.x - self.origin.x) / self.cell) as usize;
-        let cy = ((p.y - self.origin.y) / self.cell) as usize;
-        (cx.min(self.cols - 1), cy.min(self.rows - 1))
+        (
+            cell_index(p.x, self.origin.x, self.cell, self.cols),
+            cell_index(p.y, self.origin.y, self.cell, self.rows),
+        )
     }
 
     /// For every polygon, its nearest edge to `p` among those within `radius` (squared
@@ -905,6 +904,14 @@ fn signed_inside(t: &[Point; 3], contours: &[Polygon]) -> f64 {
     }
 }
 
+/// The column (or row) of a grid of `n` cells of size `cell` from `origin` that holds `v`,
+/// clamped to the grid: ⌊(v − origin) / cell⌋ limited to 0..n. The cast truncates and takes
+/// negatives to 0, which is the floor clamped at 0, without a call to libm (the baseline x86-64
+/// target has no rounding instruction, so `floor` is a call).
+fn cell_index(v: f64, origin: f64, cell: f64, n: usize) -> usize {
+    (((v - origin) / cell) as usize).min(n - 1)
+}
+
 /// ⌊v⌋ as an integer (saturating), as `v.floor() as i64` gives it, without a call to libm.
 fn floor_i64(v: f64) -> i64 {
     let t = v as i64;
@@ -936,8 +943,10 @@ impl SampleGrid {
         let rows = (((y1 - y0) / cell).floor() as usize + 1).min(4096);
         let mut cells = vec![Vec::new(); cols * rows];
         for (i, p) in samples.pts.iter().enumerate() {
-            let cx = (((p.x - x0) / cell) as usize).min(cols - 1);
-            let cy = (((p.y - y0) / cell) as usize).min(rows - 1);
+            let (cx, cy) = (
+                cell_index(p.x, x0, cell, cols),
+                cell_index(p.y, y0, cell, rows),
+            );
             cells[cy * cols + cx].push(i as u32);
         }
         SampleGrid {
@@ -955,14 +964,14 @@ impl SampleGrid {
         if self.cols == 0 {
             return;
         }
-        let cell = |v: f64, o: f64, n: usize| (((v - o) / self.cell) as usize).min(n - 1); // see EdgeGrid::cell_of
+        let (o, c) = (self.origin, self.cell);
         let (cx0, cx1) = (
-            cell(p.x - r, self.origin.x, self.cols),
-            cell(p.x + r, self.origin.x, self.cols),
+            cell_index(p.x - r, o.x, c, self.cols),
+            cell_index(p.x + r, o.x, c, self.cols),
         );
         let (cy0, cy1) = (
-            cell(p.y - r, self.origin.y, self.rows),
-            cell(p.y + r, self.origin.y, self.rows),
+            cell_index(p.y - r, o.y, c, self.rows),
+            cell_index(p.y + r, o.y, c, self.rows),
         );
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
@@ -1947,6 +1956,21 @@ mod tests {
     use crate::geometry::iou;
     use crate::geometry::rect as square;
     use crate::template::StrokeTemplate;
+
+    /// The cast-based grid indices are the floor-based ones, on either side of the origin, at
+    /// cell borders and beyond the grid.
+    #[test]
+    fn grid_indices_are_the_floors() {
+        for k in -4000..4000 {
+            let v = k as f64 * 0.37;
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+            let floored = ((v - 3.0) / 16.0).floor().max(0.0) as usize;
+            assert_eq!(cell_index(v, 3.0, 16.0, 50), floored.min(49), "{v}");
+        }
+        for v in [-0.0, 16.0, -16.0, 1e300, -1e300, f64::NAN] {
+            assert_eq!(floor_i64(v), v.floor() as i64, "{v}");
+        }
+    }
 
     /// A template of one stroke per polygon, each triangulated, for the steps that read the
     /// template's triangles.

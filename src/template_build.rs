@@ -626,10 +626,8 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 /// those, pairs whose y-ranges miss are rejected from the edges' stored extents, before their
 /// points are read. The answer does not depend on the order of edges with equal left ends.
 pub fn is_simple(poly: &[Point]) -> bool {
-    /// An edge's extent, its left end also as a key that sorts as the number does (IEEE
-    /// total order, compared as an integer), and its first vertex.
+    /// An edge's extent and its first vertex.
     struct Extent {
-        key: u64,
         x0: f64,
         x1: f64,
         y0: f64,
@@ -648,7 +646,6 @@ pub fn is_simple(poly: &[Point]) -> bool {
             return false;
         }
         order.push(Extent {
-            key: crate::geometry::total_key(a.x.min(b.x)),
             x0: a.x.min(b.x),
             x1: a.x.max(b.x),
             y0: a.y.min(b.y),
@@ -656,7 +653,8 @@ pub fn is_simple(poly: &[Point]) -> bool {
             i,
         });
     }
-    order.sort_unstable_by_key(|e| e.key);
+    // By left end, compared as integers (IEEE total order).
+    order.sort_unstable_by_key(|e| crate::geometry::total_key(e.x0));
     for (k, e) in order.iter().enumerate() {
         let (a, b) = edge(e.i);
         for f in &order[k + 1..] {
