@@ -136,6 +136,54 @@ pub fn net_area(polys: &[Polygon]) -> f64 {
     polys.iter().map(|p| signed_area(p)).sum()
 }
 
+/// Area moments of a region bounded by rings (holes reversed), by Green's theorem over its
+/// edges: ∫1, ∫x, ∫y, ∫x², ∫xy, ∫y² dA.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Moments {
+    pub area: f64,
+    sx: f64,
+    sy: f64,
+    sxx: f64,
+    sxy: f64,
+    syy: f64,
+}
+
+impl Moments {
+    pub fn of<P: AsRef<[Point]>>(rings: &[P]) -> Moments {
+        let mut m = Moments::default();
+        for ring in rings {
+            let ring = ring.as_ref();
+            let n = ring.len();
+            for i in 0..n {
+                let (p, q) = (ring[i], ring[(i + 1) % n]);
+                let c = p.x * q.y - q.x * p.y;
+                m.area += c / 2.0;
+                m.sx += (p.x + q.x) * c / 6.0;
+                m.sy += (p.y + q.y) * c / 6.0;
+                m.sxx += (p.x * p.x + p.x * q.x + q.x * q.x) * c / 12.0;
+                m.syy += (p.y * p.y + p.y * q.y + q.y * q.y) * c / 12.0;
+                m.sxy += (p.x * q.y + 2.0 * p.x * p.y + 2.0 * q.x * q.y + q.x * p.y) * c / 24.0;
+            }
+        }
+        m
+    }
+
+    /// The centroid (the region must have area).
+    pub fn centroid(&self) -> Point {
+        Point::new(self.sx / self.area, self.sy / self.area)
+    }
+
+    /// The covariance about the centroid, [xx, xy, yy].
+    pub fn covariance(&self) -> [f64; 3] {
+        let c = self.centroid();
+        [
+            self.sxx / self.area - c.x * c.x,
+            self.sxy / self.area - c.x * c.y,
+            self.syy / self.area - c.y * c.y,
+        ]
+    }
+}
+
 fn to_rings(polys: &[Polygon]) -> Vec<Vec<[f64; 2]>> {
     polys
         .iter()
@@ -454,6 +502,28 @@ pub(crate) fn test_region() -> Vec<Polygon> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A rectangle's moments are its area, its centre and its spread w² / 12, h² / 12; a hole
+    /// takes its moments away; two rectangles apart spread about their common centre.
+    #[test]
+    fn moments_of_rectangles() {
+        let r = rect(10.0, 20.0, 70.0, 40.0);
+        let m = Moments::of(&[r.clone()]);
+        assert!((m.area - 1200.0).abs() < 1e-9);
+        assert!((m.centroid() - Point::new(40.0, 30.0)).hypot() < 1e-9);
+        let c = m.covariance();
+        assert!(
+            (c[0] - 300.0).abs() < 1e-6 && c[1].abs() < 1e-6 && (c[2] - 400.0 / 12.0).abs() < 1e-6
+        );
+        let mut hole = rect(30.0, 25.0, 50.0, 35.0);
+        hole.reverse();
+        let framed = Moments::of(&[r.clone(), hole.clone()]);
+        assert!((framed.area - 1000.0).abs() < 1e-9);
+        assert!((framed.centroid() - Point::new(40.0, 30.0)).hypot() < 1e-9);
+        let both = Moments::of(&[r.clone(), rect(100.0, 20.0, 160.0, 40.0)]);
+        assert!((both.centroid() - Point::new(85.0, 30.0)).hypot() < 1e-9);
+        assert!((both.covariance()[0] - (300.0 + 45.0 * 45.0)).abs() < 1e-6);
+    }
 
     /// The integer key orders numbers as `f64::total_cmp` does: negatives, both zeros,
     /// subnormals and infinities included.

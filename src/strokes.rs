@@ -48,8 +48,17 @@ const SNAP_DISTANCE: f64 = 40.0;
 const NEAR_LABEL: f64 = 12.0;
 
 /// A fitted stroke with more than this share of its area outside the glyph is not used as it
-/// is (see [`outside_share`]).
-const MAX_OUTSIDE: f64 = 0.12;
+/// is (see [`outside_share`]), nor a stroke moved by [`relocate_lost`].
+///
+/// A Songti stroke is thin: a fit that runs along its outline a unit or two off on one side is
+/// already a tenth outside. Measured on the first 1000 hanzi against 0.12 (together with
+/// [`register_and_fit`]'s clamped candidate): reconstruction IoU SungtiL 0.9696 → 0.9707
+/// (p5 0.9104 → 0.9191), WenQuanYi 0.9840 → 0.9843, FandolHei 0.9841 → 0.9844, KaitiM the
+/// same; 0.25 gives the same as 0.18 and 0.35 less (SungtiL 0.9695).
+const MAX_OUTSIDE: f64 = 0.18;
+/// The most of the area a stroke gains in [`take_corners`] or [`fill_gaps`] that may lie
+/// outside the glyph (as a share of what it gains inside, or of its area).
+const GROWN_OUTSIDE: f64 = 0.12;
 
 /// The share of the simple, counter-clockwise polygon `p`'s area that lies outside the glyph
 /// `contours` (a union already, so neither side needs simplifying first).
@@ -74,6 +83,9 @@ pub enum Warning {
     SelfIntersecting { stroke: usize },
     /// A stroke found no part of the outline facing its own way.
     StrokeNotFound { stroke: usize },
+    /// A stroke fitted with much of its area outside the glyph was moved onto an uncovered part
+    /// beside it ([`relocate_lost`]): its outline there is matched by area moments, not fitted.
+    StrokeRelocated { stroke: usize },
 }
 
 impl Warning {
@@ -84,6 +96,7 @@ impl Warning {
             Warning::StrokeCollapsed { .. } => "stroke collapsed",
             Warning::SelfIntersecting { .. } => "stroke self-intersects",
             Warning::StrokeNotFound { .. } => "stroke not found on the outline",
+            Warning::StrokeRelocated { .. } => "stroke relocated",
         }
     }
 }
@@ -195,7 +208,13 @@ impl Default for DecomposeParams {
                     },
                 )),
             ],
-            retry_below: 0.9,
+            // The tries are made below 0.95. Measured on the first 1000 hanzi against 0.9:
+            // reconstruction IoU SungtiL 0.9714 → 0.9745 (p5 0.9212 → 0.9379), WenQuanYi
+            // 0.9849 → 0.9865 (p5 0.9402 → 0.9543), FandolHei 0.9849 → 0.9864 (p5 0.9414 →
+            // 0.9532), KaitiM the same; CPU +47 % on SungtiL, +18 % on WenQuanYi, none on
+            // KaitiM (whose glyphs all reconstruct above it). 0.93 gains about half as much
+            // (SungtiL 0.9733, p5 0.9354) for a third of the time.
+            retry_below: 0.95,
         }
     }
 }
@@ -783,7 +802,7 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         let gained_inside = signed_inside(&[prev, q, next], &outline.contours)
             - signed_inside(&[prev, p, next], &outline.contours);
         if gained_inside <= 0.0
-            || gained - gained_inside > MAX_OUTSIDE * gained_inside
+            || gained - gained_inside > GROWN_OUTSIDE * gained_inside
             || !*simple[s].get_or_insert_with(|| is_simple(poly))
             || !stays_simple(poly, v, q)
         {
@@ -883,13 +902,191 @@ fn fill_gaps(
             out[v] = q;
             moved = true;
         }
-        if moved && signed_area(&out) > 0.0 && outside_share(&out, &outline.contours) <= MAX_OUTSIDE
+        if moved
+            && signed_area(&out) > 0.0
+            && outside_share(&out, &outline.contours) <= GROWN_OUTSIDE
         {
             *poly = out;
             changed = true;
         }
     }
     changed
+}
+
+/// A fitted stroke with more than this share of its area outside the glyph may lie beside the
+/// part of the glyph that is its own (the field carried it off, and the fit found nothing of
+/// it): [`relocate_lost`] tries to move it. On the first 1000 hanzi, 0.3 raises the SungtiL
+/// IoU to 0.9714 (p5 0.9212) against 0.9711 (0.9195) at 0.5; 0.2 and 0.1 add nothing more.
+const LOST_OUTSIDE: f64 = 0.3;
+/// How far from a lost stroke's centroid the centroid of the part it is moved onto may lie
+/// (template units).
+const RELOCATE_REACH: f64 = 200.0;
+/// The part a lost stroke is moved onto has between 1 / this and this many times its area.
+const RELOCATE_AREA: f64 = 10.0;
+
+/// What moves a point onto the glyph's outline: the glyph, and its outline samples in a grid.
+struct Snapper<'a> {
+    glyph: &'a Banded,
+    grid: &'a SampleGrid,
+    samples: &'a Samples,
+}
+
+/// The linear map that carries a region with covariance `from` onto one with covariance `to`
+/// ([xx, xy, yy] each, M Σf Mᵀ = Σt): the turn of `from`'s principal axes onto `to`'s (by the
+/// smaller of the two turns that do it), with each axis stretched to the other's spread. A
+/// spread round within 5 % has no axes of its own and takes the other's. `None` for a
+/// degenerate covariance.
+fn moment_map(from: [f64; 3], to: [f64; 3]) -> Option<[[f64; 2]; 2]> {
+    // Principal spreads (larger first), the larger one's direction, and the anisotropy.
+    let axes = |[a, b, c]: [f64; 3]| {
+        let (mean, half) = ((a + c) / 2.0, ((a - c) / 2.0).hypot(b));
+        let (l1, l2) = (mean + half, mean - half);
+        (
+            l1,
+            l2,
+            0.5 * (2.0 * b).atan2(a - c),
+            half / mean.max(1e-300),
+        )
+    };
+    let (f1, f2, mut phi_f, round_f) = axes(from);
+    let (t1, t2, mut phi_t, round_t) = axes(to);
+    if !(f2 > 1e-9 * f1 && t2 > 1e-9 * t1) {
+        return None;
+    }
+    if round_f < 0.05 {
+        phi_f = phi_t;
+    } else if round_t < 0.05 {
+        phi_t = phi_f;
+    }
+    // The turn from one major axis to the other, within a quarter turn either way (an axis
+    // has no direction).
+    let mut turn = phi_t - phi_f;
+    while turn > std::f64::consts::FRAC_PI_2 {
+        turn -= std::f64::consts::PI;
+    }
+    while turn <= -std::f64::consts::FRAC_PI_2 {
+        turn += std::f64::consts::PI;
+    }
+    let rot = |a: f64| {
+        let (s, c) = a.sin_cos();
+        [[c, -s], [s, c]]
+    };
+    let mul = |a: [[f64; 2]; 2], b: [[f64; 2]; 2]| {
+        let e = |i: usize, j: usize| a[i][0] * b[0][j] + a[i][1] * b[1][j];
+        [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
+    };
+    // M = R(φf + turn) · diag(√(t1 / f1), √(t2 / f2)) · R(−φf).
+    let stretch = [[(t1 / f1).sqrt(), 0.0], [0.0, (t2 / f2).sqrt()]];
+    Some(mul(mul(rot(phi_f + turn), stretch), rot(-phi_f)))
+}
+
+/// Strokes that lie mostly outside the glyph ([`LOST_OUTSIDE`]) are moved onto a part of the
+/// glyph beside them that no stroke covers: the stroke is mapped by [`moment_map`] so that its
+/// area's centroid and spread are the part's, then its vertices left outside move onto the
+/// outline ([`clamp_inside`]) and those the template shows on the boundary out to it
+/// ([`push_out`]). Each candidate part (within [`RELOCATE_REACH`] and [`RELOCATE_AREA`]) is
+/// tried; the move that raises the glyph's IoU most is kept, if the stroke stays simple and
+/// inside the glyph. Returns the strokes moved.
+///
+/// Such a stroke is mostly a dot or a short stroke that this font draws in another place or
+/// direction than the template (the dot of 亠 upright on its horizontal in Songti, slanting
+/// beside it in the template's Kaiti): the field carries it near, but not onto its outline,
+/// whose samples then go to the strokes around it. The part the stroke belongs on may be only
+/// what those strokes left of it, so the stroke is also tried mapped at its own size, and
+/// moved without a change of shape.
+///
+/// Measured on the first 1000 hanzi (with [`MAX_OUTSIDE`] at 0.18 and the clamped fit already
+/// in): reconstruction IoU SungtiL 0.9710 → 0.9714 (p5 0.9190 → 0.9212), WenQuanYi 0.9846 →
+/// 0.9849 (0.9389 → 0.9402), FandolHei 0.9845 → 0.9849 (0.9393 → 0.9414), KaitiM the same;
+/// 国's dot, which the field leaves 140 units off, 0.93 → 0.99. The synthetic styles' stroke
+/// correctness is unchanged (500 characters, strong 91.60 %).
+fn relocate_lost(
+    strokes: &mut [Vec<Point>],
+    template: &Template,
+    outline: &Outline,
+    before: &crate::geometry::Cover,
+    snapper: &Snapper,
+) -> Vec<usize> {
+    use crate::geometry::Moments;
+    let lost: Vec<usize> = (0..strokes.len())
+        .filter(|&s| {
+            strokes[s].len() >= 3
+                && signed_area(&strokes[s]) > 0.0
+                && outside_share(&strokes[s], &outline.contours) > LOST_OUTSIDE
+        })
+        .collect();
+    if lost.is_empty() {
+        return Vec::new();
+    }
+    let parts: Vec<Moments> = before
+        .gaps
+        .iter()
+        .map(|g| Moments::of(g))
+        .filter(|m| m.area >= FILL_MIN_AREA)
+        .collect();
+    let mut iou = before.iou;
+    let mut moved = Vec::new();
+    for s in lost {
+        let from = Moments::of(&[&strokes[s]]);
+        let (cf, sf) = (from.centroid(), from.covariance());
+        let mut best: Option<(f64, Vec<Point>)> = None;
+        for part in &parts {
+            let ratio = part.area / from.area;
+            let ct = part.centroid();
+            if !(1.0 / RELOCATE_AREA..=RELOCATE_AREA).contains(&ratio)
+                || (ct - cf).hypot() > RELOCATE_REACH
+            {
+                continue;
+            }
+            let Some(m) = moment_map(sf, part.covariance()) else {
+                continue;
+            };
+            // The part may be only what the strokes round it left of the stroke: besides the
+            // map onto it, the map at the stroke's own size and the move alone are tried.
+            let k = ratio.sqrt().recip();
+            let maps = [
+                m,
+                [[m[0][0] * k, m[0][1] * k], [m[1][0] * k, m[1][1] * k]],
+                [[1.0, 0.0], [0.0, 1.0]],
+            ];
+            for m in maps {
+                let mapped: Vec<Point> = strokes[s]
+                    .iter()
+                    .map(|&p| {
+                        let d = p - cf;
+                        ct + Vec2::new(m[0][0] * d.x + m[0][1] * d.y, m[1][0] * d.x + m[1][1] * d.y)
+                    })
+                    .collect();
+                let clamped = clamp_inside(&mapped, snapper.glyph, snapper.grid, snapper.samples);
+                let pushed = push_out(
+                    &clamped,
+                    &template.strokes[s].visible,
+                    snapper.glyph,
+                    snapper.grid,
+                    snapper.samples,
+                );
+                let Some(poly) = [pushed, clamped, mapped].into_iter().find(|p| {
+                    is_simple(p)
+                        && signed_area(p) > 0.0
+                        && outside_share(p, &outline.contours) <= MAX_OUTSIDE
+                }) else {
+                    continue;
+                };
+                let old = std::mem::replace(&mut strokes[s], poly);
+                let v = cover(&outline.contours, strokes, false).iou;
+                let poly = std::mem::replace(&mut strokes[s], old);
+                if v > best.as_ref().map_or(iou, |b| b.0) {
+                    best = Some((v, poly));
+                }
+            }
+        }
+        if let Some((v, poly)) = best {
+            strokes[s] = poly;
+            iou = v;
+            moved.push(s);
+        }
+    }
+    moved
 }
 
 /// The area of triangle `t` inside the glyph, signed by the triangle's orientation.
@@ -1785,7 +1982,11 @@ fn register_and_fit(
             } else if ok(&p) {
                 Some(p)
             } else {
-                None
+                // A fit a little outside the glyph (off the outline on a thin stroke, or with
+                // its hidden end beyond a thin crossing stroke) has its outside vertices moved
+                // onto the outline before it is given up.
+                let clamped = clamp_inside(&followed, &glyph, &grid, &samples);
+                (clamped != followed && ok(&clamped)).then_some(clamped)
             }
         };
         let runs = visible_runs(&st.visible);
@@ -1930,7 +2131,26 @@ fn register_and_fit(
     take_corners(&mut strokes, outline);
     // The gaps and the IoU come from one measure of the strokes against the glyph; it is made
     // again (the IoU alone) only if a stroke grew.
-    let before = cover(&outline.contours, &strokes, true);
+    let mut before = cover(&outline.contours, &strokes, true);
+    let moved = relocate_lost(
+        &mut strokes,
+        template,
+        outline,
+        &before,
+        &Snapper {
+            glyph: &glyph,
+            grid: &grid,
+            samples: &samples,
+        },
+    );
+    if !moved.is_empty() {
+        before = cover(&outline.contours, &strokes, true);
+        warnings.extend(
+            moved
+                .into_iter()
+                .map(|s| Warning::StrokeRelocated { stroke: s }),
+        );
+    }
     let fidelity = if fill_gaps(&mut strokes, template, outline, before.gaps) {
         cover(&outline.contours, &strokes, false).iou
     } else {
@@ -2050,6 +2270,117 @@ mod tests {
 
     fn gaps_of(glyph: &Outline, strokes: &[Polygon]) -> Vec<Vec<Polygon>> {
         cover(&glyph.contours, strokes, true).gaps
+    }
+
+    /// The moment map carries one covariance exactly onto the other, keeps orientation, and is
+    /// the identity between equal spreads; for an ellipse turned by an angle, it is that turn,
+    /// and for one turned by 150°, the turn back by 30° (an axis has no direction).
+    #[test]
+    fn the_moment_map_carries_one_spread_onto_another() {
+        let apply = |m: [[f64; 2]; 2], c: [f64; 3]| {
+            // M Σ Mᵀ, as [xx, xy, yy].
+            let s = [[c[0], c[1]], [c[1], c[2]]];
+            let ms = |i: usize, j: usize| m[i][0] * s[0][j] + m[i][1] * s[1][j];
+            let e = |i: usize, j: usize| ms(i, 0) * m[j][0] + ms(i, 1) * m[j][1];
+            [e(0, 0), e(0, 1), e(1, 1)]
+        };
+        let (from, to) = ([400.0, 30.0, 90.0], [50.0, -20.0, 700.0]);
+        let m = moment_map(from, to).unwrap();
+        let got = apply(m, from);
+        for k in 0..3 {
+            assert!(
+                (got[k] - to[k]).abs() < 1e-9 * 700.0,
+                "{got:?} against {to:?}"
+            );
+        }
+        assert!(
+            m[0][0] * m[1][1] - m[0][1] * m[1][0] > 0.0,
+            "no mirror image"
+        );
+        let same = moment_map(from, from).unwrap();
+        let id = [[1.0, 0.0], [0.0, 1.0]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((same[i][j] - id[i][j]).abs() < 1e-9, "{same:?}");
+            }
+        }
+        // An ellipse 400 × 25 along x, turned by 30°: the map is the turn.
+        let (sin, cos) = 30f64.to_radians().sin_cos();
+        let turned = [
+            400.0 * cos * cos + 25.0 * sin * sin,
+            (400.0 - 25.0) * sin * cos,
+            400.0 * sin * sin + 25.0 * cos * cos,
+        ];
+        let r = moment_map([400.0, 0.0, 25.0], turned).unwrap();
+        let want = [[cos, -sin], [sin, cos]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((r[i][j] - want[i][j]).abs() < 1e-9, "{r:?}");
+            }
+        }
+        let back = [turned[0], -turned[1], turned[2]]; // turned by −30°, that is by 150°
+        let r = moment_map([400.0, 0.0, 25.0], back).unwrap();
+        let want = [[cos, sin], [-sin, cos]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((r[i][j] - want[i][j]).abs() < 1e-9, "{r:?}");
+            }
+        }
+        assert!(
+            moment_map([1.0, 1.0, 1.0], to).is_none(),
+            "a degenerate spread"
+        );
+    }
+
+    /// A dot that the fit left beside the glyph's own dot (none of it inside) is moved onto
+    /// it, with its vertex count kept and the glyph's IoU raised; a stroke that lies inside the
+    /// glyph is left alone.
+    #[test]
+    fn a_stroke_left_beside_its_dot_is_moved_onto_it() {
+        let bar = square(0.0, 0.0, 40.0, 300.0);
+        let dot = square(150.0, 200.0, 190.0, 250.0);
+        let glyph = glyph_of(&[bar.clone(), dot.clone()]);
+        // The stroke: a slanted quadrilateral, 110 units right of the dot.
+        let off: Polygon = crate::geometry::resample_closed(
+            &vec![
+                Point::new(260.0, 210.0),
+                Point::new(300.0, 200.0),
+                Point::new(310.0, 250.0),
+                Point::new(270.0, 260.0),
+            ],
+            8.0,
+        );
+        let template = template_of(&[bar.clone(), off.clone()]);
+        let mut strokes = vec![bar.clone(), off.clone()];
+        let samples = Samples::new(&glyph);
+        let grid = SampleGrid::new(&samples, 16.0);
+        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
+        let banded = Banded::new(&rings, 8.0);
+        let snapper = Snapper {
+            glyph: &banded,
+            grid: &grid,
+            samples: &samples,
+        };
+        let before = cover(&glyph.contours, &strokes, true);
+        let moved = relocate_lost(&mut strokes, &template, &glyph, &before, &snapper);
+        assert_eq!(moved, vec![1]);
+        assert_eq!(strokes[0], bar, "the bar lies inside the glyph");
+        assert_eq!(strokes[1].len(), off.len());
+        assert!(is_simple(&strokes[1]) && signed_area(&strokes[1]) > 0.0);
+        let after = iou(&strokes, &glyph.contours);
+        assert!(
+            before.iou < 0.85 && after > 0.97,
+            "IoU {} -> {after}",
+            before.iou
+        );
+
+        // Nothing uncovered within reach: the stroke stays where it is.
+        let far: Polygon = off.iter().map(|p| *p + Vec2::new(400.0, 0.0)).collect();
+        let mut strokes = vec![bar.clone(), dot.clone(), far.clone()];
+        let template = template_of(&[bar.clone(), dot.clone(), far.clone()]);
+        let before = cover(&glyph.contours, &strokes, true);
+        assert!(relocate_lost(&mut strokes, &template, &glyph, &before, &snapper).is_empty());
+        assert_eq!(strokes[2], far);
     }
 
     /// A horizontal stroke that stops short of the vertical it joins grows across the gap, with
