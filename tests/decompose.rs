@@ -108,14 +108,14 @@ fn the_template_font_is_cut_into_the_template_strokes() {
 /// Fonts unlike the templates' Kaiti, held to the 0.97 / 0.90 and above, to floors
 /// a little under their measured figures (the 5th percentile with some room, as a few glyphs'
 /// registration can turn on the last bits of a matrix kernel that differs between CPUs).
-/// Measured on these subsets: WenQuanYi 0.9831 / 0.9229, FandolHei 0.9836 / 0.9346; SungtiL
-/// 0.9649 / 0.8834 does not reach the figures and has a regression floor.
+/// Measured on these subsets: WenQuanYi 0.9880 / 0.9542, FandolHei 0.9873 / 0.9520, SungtiL
+/// 0.9742 / 0.9329 (held to the mean, which it passes by less than the others).
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
     for (name, mean_floor, p5_floor) in [
-        (HEI, 0.975, 0.91),
-        (FANDOL, 0.975, 0.925),
-        (SONG, 0.958, 0.875),
+        (HEI, 0.982, 0.94),
+        (FANDOL, 0.982, 0.94),
+        (SONG, 0.97, 0.915),
     ] {
         let ious = reconstruction_ious(&run(name).0);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
