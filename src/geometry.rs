@@ -391,6 +391,9 @@ pub fn iou(a: &[Polygon], b: &[Polygon]) -> f64 {
 /// How polygons cover a region: their IoU with it, and the parts of it they leave uncovered.
 pub struct Cover {
     pub iou: f64,
+    /// The area of the polygons' union outside the region (infinite where it could not be
+    /// measured).
+    pub outside: f64,
     /// The uncovered parts as shapes (outer contour counter-clockwise, holes clockwise); empty
     /// unless asked for.
     pub gaps: Vec<Vec<Polygon>>,
@@ -409,6 +412,7 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     if a.is_empty() || region.is_empty() {
         let area_a = filled_area(a);
         return Cover {
+            outside: if region.is_empty() { area_a } else { 0.0 },
             iou: if area_a <= 0.0 && area_region <= 0.0 {
                 1.0
             } else {
@@ -432,6 +436,7 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     if let Some(m) = crate::boolean_area::measure(a, region, gaps) {
         return Cover {
             iou: iou_of(m.union_a, m.inter),
+            outside: (m.union_a - m.inter).max(0.0),
             gaps: m.gaps,
         };
     }
@@ -440,6 +445,7 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     let Some(graph) = overlay.build_graph_view(FillRule::NonZero) else {
         return Cover {
             iou: 0.0,
+            outside: f64::INFINITY,
             gaps: Vec::new(),
         };
     };
@@ -457,6 +463,7 @@ pub fn cover(region: &[Polygon], a: &[Polygon], gaps: bool) -> Cover {
     };
     Cover {
         iou: iou_of(area_a, inter),
+        outside: (area_a - inter).max(0.0),
         gaps,
     }
 }

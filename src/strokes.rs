@@ -1008,10 +1008,14 @@ fn relocate_lost(
     snapper: &Snapper,
 ) -> Vec<usize> {
     use crate::geometry::Moments;
+    // A stroke's part outside the glyph is part of the union's, so a stroke too large for
+    // LOST_OUTSIDE of it to fit in the union's outside area is not measured.
     let lost: Vec<usize> = (0..strokes.len())
         .filter(|&s| {
+            let area = signed_area(&strokes[s]);
             strokes[s].len() >= 3
-                && signed_area(&strokes[s]) > 0.0
+                && area > 0.0
+                && area * LOST_OUTSIDE < before.outside
                 && outside_share(&strokes[s], &outline.contours) > LOST_OUTSIDE
         })
         .collect();
