@@ -149,6 +149,7 @@ pub struct Moments {
 }
 
 impl Moments {
+    /// The moments of the region `rings` bound (counter-clockwise outside, holes reversed).
     pub fn of<P: AsRef<[Point]>>(rings: &[P]) -> Moments {
         let mut m = Moments::default();
         for ring in rings {

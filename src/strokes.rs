@@ -980,9 +980,9 @@ fn moment_map(from: [f64; 3], to: [f64; 3]) -> Option<[[f64; 2]; 2]> {
     Some(mul(mul(rot(phi_f + turn), stretch), rot(-phi_f)))
 }
 
-/// Strokes that lie mostly outside the glyph ([`LOST_OUTSIDE`]) are moved onto a part of the
-/// glyph beside them that no stroke covers: the stroke is mapped by [`moment_map`] so that its
-/// area's centroid and spread are the part's, then its vertices left outside move onto the
+/// Strokes with much of their area outside the glyph ([`LOST_OUTSIDE`]) are moved onto a part
+/// of the glyph beside them that no stroke covers: the stroke is mapped by [`moment_map`] so
+/// that its area's centroid and spread are the part's, then its vertices left outside move onto the
 /// outline ([`clamp_inside`]) and those the template shows on the boundary out to it
 /// ([`push_out`]). Each candidate part (within [`RELOCATE_REACH`] and [`RELOCATE_AREA`]) is
 /// tried; the move that raises the glyph's IoU most is kept, if the stroke stays simple and
