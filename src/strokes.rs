@@ -30,7 +30,7 @@ use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
 use crate::template_build::{is_simple, stays_simple};
 use crate::triangulate::Banded;
-use kurbo::{Point, Vec2};
+use kurbo::{Affine, Point, Vec2};
 
 /// Outline sample spacing for cutting and snapping.
 const SAMPLE_STEP: f64 = 3.0;
@@ -59,6 +59,12 @@ const MAX_OUTSIDE: f64 = 0.18;
 /// The most of the area a stroke gains in [`take_corners`] or [`fill_gaps`] that may lie
 /// outside the glyph (as a share of what it gains inside, or of its area).
 const GROWN_OUTSIDE: f64 = 0.12;
+
+/// Whether a stroke polygon can stand as it is: simple, counter-clockwise and with no more
+/// than [`MAX_OUTSIDE`] of its area outside the glyph.
+fn fits_glyph(p: &[Point], contours: &[Polygon]) -> bool {
+    is_simple(p) && signed_area(p) > 0.0 && outside_share(p, contours) <= MAX_OUTSIDE
+}
 
 /// The share of the simple, counter-clockwise polygon `p`'s area that lies outside the glyph
 /// `contours` (a union already, so neither side needs simplifying first).
@@ -931,12 +937,12 @@ struct Snapper<'a> {
     samples: &'a Samples,
 }
 
-/// The linear map that carries a region with covariance `from` onto one with covariance `to`
-/// ([xx, xy, yy] each, M Σf Mᵀ = Σt): the turn of `from`'s principal axes onto `to`'s (by the
-/// smaller of the two turns that do it), with each axis stretched to the other's spread. A
-/// spread round within 5 % has no axes of its own and takes the other's. `None` for a
+/// The linear map (no translation) that carries a region with covariance `from` onto one with
+/// covariance `to` ([xx, xy, yy] each, M Σf Mᵀ = Σt): the turn of `from`'s principal axes onto
+/// `to`'s (by the smaller of the two turns that do it), with each axis stretched to the other's
+/// spread. A spread round within 5 % has no axes of its own and takes the other's. `None` for a
 /// degenerate covariance.
-fn moment_map(from: [f64; 3], to: [f64; 3]) -> Option<[[f64; 2]; 2]> {
+fn moment_map(from: [f64; 3], to: [f64; 3]) -> Option<Affine> {
     // Principal spreads (larger first), the larger one's direction, and the anisotropy.
     let axes = |[a, b, c]: [f64; 3]| {
         let (mean, half) = ((a + c) / 2.0, ((a - c) / 2.0).hypot(b));
@@ -967,17 +973,12 @@ fn moment_map(from: [f64; 3], to: [f64; 3]) -> Option<[[f64; 2]; 2]> {
     while turn <= -std::f64::consts::FRAC_PI_2 {
         turn += std::f64::consts::PI;
     }
-    let rot = |a: f64| {
-        let (s, c) = a.sin_cos();
-        [[c, -s], [s, c]]
-    };
-    let mul = |a: [[f64; 2]; 2], b: [[f64; 2]; 2]| {
-        let e = |i: usize, j: usize| a[i][0] * b[0][j] + a[i][1] * b[1][j];
-        [[e(0, 0), e(0, 1)], [e(1, 0), e(1, 1)]]
-    };
     // M = R(φf + turn) · diag(√(t1 / f1), √(t2 / f2)) · R(−φf).
-    let stretch = [[(t1 / f1).sqrt(), 0.0], [0.0, (t2 / f2).sqrt()]];
-    Some(mul(mul(rot(phi_f + turn), stretch), rot(-phi_f)))
+    Some(
+        Affine::rotate(phi_f + turn)
+            * Affine::scale_non_uniform((t1 / f1).sqrt(), (t2 / f2).sqrt())
+            * Affine::rotate(-phi_f),
+    )
 }
 
 /// Strokes with much of their area outside the glyph ([`LOST_OUTSIDE`]) are moved onto a part
@@ -1047,20 +1048,10 @@ fn relocate_lost(
             };
             // The part may be only what the strokes round it left of the stroke: besides the
             // map onto it, the map at the stroke's own size and the move alone are tried.
-            let k = ratio.sqrt().recip();
-            let maps = [
-                m,
-                [[m[0][0] * k, m[0][1] * k], [m[1][0] * k, m[1][1] * k]],
-                [[1.0, 0.0], [0.0, 1.0]],
-            ];
+            let maps = [m, Affine::scale(ratio.sqrt().recip()) * m, Affine::IDENTITY];
             for m in maps {
-                let mapped: Vec<Point> = strokes[s]
-                    .iter()
-                    .map(|&p| {
-                        let d = p - cf;
-                        ct + Vec2::new(m[0][0] * d.x + m[0][1] * d.y, m[1][0] * d.x + m[1][1] * d.y)
-                    })
-                    .collect();
+                let place = Affine::translate(ct.to_vec2()) * m * Affine::translate(-cf.to_vec2());
+                let mapped: Vec<Point> = strokes[s].iter().map(|&p| place * p).collect();
                 let clamped = clamp_inside(&mapped, snapper.glyph, snapper.grid, snapper.samples);
                 let pushed = push_out(
                     &clamped,
@@ -1069,11 +1060,10 @@ fn relocate_lost(
                     snapper.grid,
                     snapper.samples,
                 );
-                let Some(poly) = [pushed, clamped, mapped].into_iter().find(|p| {
-                    is_simple(p)
-                        && signed_area(p) > 0.0
-                        && outside_share(p, &outline.contours) <= MAX_OUTSIDE
-                }) else {
+                let Some(poly) = [pushed, clamped, mapped]
+                    .into_iter()
+                    .find(|p| fits_glyph(p, &outline.contours))
+                else {
                     continue;
                 };
                 let old = std::mem::replace(&mut strokes[s], poly);
@@ -1968,9 +1958,7 @@ fn register_and_fit(
             if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
                 return *v;
             }
-            let v = is_simple(p)
-                && signed_area(p) > 0.0
-                && outside_share(p, &outline.contours) <= MAX_OUTSIDE;
+            let v = fits_glyph(p, &outline.contours);
             let mut cache = verdicts.borrow_mut();
             if cache.len() >= 8 {
                 cache.remove(0);
@@ -2281,6 +2269,11 @@ mod tests {
     /// and for one turned by 150°, the turn back by 30° (an axis has no direction).
     #[test]
     fn the_moment_map_carries_one_spread_onto_another() {
+        // The linear part as rows: [[a, c], [b, d]] of kurbo's [a b c d e f].
+        let rows = |m: Affine| {
+            let [a, b, c, d, _, _] = m.as_coeffs();
+            [[a, c], [b, d]]
+        };
         let apply = |m: [[f64; 2]; 2], c: [f64; 3]| {
             // M Σ Mᵀ, as [xx, xy, yy].
             let s = [[c[0], c[1]], [c[1], c[2]]];
@@ -2289,7 +2282,7 @@ mod tests {
             [e(0, 0), e(0, 1), e(1, 1)]
         };
         let (from, to) = ([400.0, 30.0, 90.0], [50.0, -20.0, 700.0]);
-        let m = moment_map(from, to).unwrap();
+        let m = rows(moment_map(from, to).unwrap());
         let got = apply(m, from);
         for k in 0..3 {
             assert!(
@@ -2301,7 +2294,7 @@ mod tests {
             m[0][0] * m[1][1] - m[0][1] * m[1][0] > 0.0,
             "no mirror image"
         );
-        let same = moment_map(from, from).unwrap();
+        let same = rows(moment_map(from, from).unwrap());
         let id = [[1.0, 0.0], [0.0, 1.0]];
         for i in 0..2 {
             for j in 0..2 {
@@ -2315,7 +2308,7 @@ mod tests {
             (400.0 - 25.0) * sin * cos,
             400.0 * sin * sin + 25.0 * cos * cos,
         ];
-        let r = moment_map([400.0, 0.0, 25.0], turned).unwrap();
+        let r = rows(moment_map([400.0, 0.0, 25.0], turned).unwrap());
         let want = [[cos, -sin], [sin, cos]];
         for i in 0..2 {
             for j in 0..2 {
@@ -2323,7 +2316,7 @@ mod tests {
             }
         }
         let back = [turned[0], -turned[1], turned[2]]; // turned by −30°, that is by 150°
-        let r = moment_map([400.0, 0.0, 25.0], back).unwrap();
+        let r = rows(moment_map([400.0, 0.0, 25.0], back).unwrap());
         let want = [[cos, sin], [-sin, cos]];
         for i in 0..2 {
             for j in 0..2 {
