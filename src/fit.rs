@@ -8,7 +8,8 @@
 //!    accuracy is taken: a line if every sample is that near the chord, else the quadratic
 //!    through the span's ends whose control point fits the samples best (least squares).
 //! 4. The joins beside a line move off the samples to where their two pieces fit best
-//!    ([`relax`]), still within the accuracy.
+//!    ([`relax`]); then every join and control point of the run is solved for at once, by
+//!    least squares ([`refine`]); both stay within the accuracy and keep the point count.
 //!
 //! Why not kurbo's fitting: `fit_to_bezpath` returns cubics, and converting them to quadratics
 //! within a font unit took 2–4 quadratics per cubic (about three times the points of the
@@ -17,6 +18,7 @@
 
 use crate::geometry::{corners, resample_open};
 use kurbo::{BezPath, Line, ParamCurveNearest, Point, Vec2};
+use nalgebra::DMatrix;
 
 /// A vertex where the boundary turns by more than this is a corner.
 pub const CORNER_DEG: f64 = 40.0;
@@ -166,12 +168,188 @@ fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) 
     (t, (eval(t) - p.to_vec2()).hypot2())
 }
 
-/// Fit of samples `s` (the path is already at `s[0]`): greedy, its joins then relaxed
-/// ([`relax`]).
+/// Fit of samples `s` (the path is already at `s[0]`): greedy, its joins relaxed ([`relax`]),
+/// then the whole run refitted by least squares ([`refine`]).
 fn fit_samples(s: &[Point], accuracy: f64, out: &mut BezPath) {
     let mut pieces = greedy(s, accuracy);
     relax(s, &mut pieces, accuracy);
+    refine(s, &mut pieces, accuracy);
     emit(&pieces, out);
+}
+
+/// The points [`refine`] solves for, numbered along the run: each quadratic's control point,
+/// and each join between two pieces.
+struct Unknowns {
+    /// Index into the unknowns of piece j's control point, if it has one.
+    control: Vec<Option<usize>>,
+    /// Index of the join at piece j's end; `None` for the run's last piece.
+    join: Vec<Option<usize>>,
+    count: usize,
+}
+
+/// Least-squares refit of a run's joins and control points, its pieces (and so its point
+/// count) kept: two Gauss–Newton steps, each a linear least-squares solve at fixed sample
+/// parameters (the first at even parameters along each piece, the second at the samples'
+/// nearest points on the first). The run's ends (corners) stay.
+///
+/// [`greedy`] leaves every join on a sample and spends the whole accuracy between joins;
+/// [`relax`] moves only the joins beside a line. Solving for all of them together centres the
+/// whole run on its samples, and the area between fit and samples, which the glyph's IoU
+/// loses, shrinks. Kept only where every sample is still within the accuracy (the full step,
+/// else half of it).
+///
+/// Measured on the `fonts-test/` pairs (`zimorph bench morph`), hanzi IoU against relax
+/// alone, same points and size: KaitiM t = 0 0.9809 → 0.9829, SungtiL t = 0 0.9636 → 0.9652,
+/// WenQuanYi and FandolHei t = 1 +0.0003 and +0.0005; without the half step 0.9820 and 0.9648;
+/// a second refine adds 0.0002 for 15 % more outline time. Outline CPU +10–17 %.
+fn refine(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
+    let p = pieces.len();
+    if p < 2 {
+        return;
+    }
+    let mut u = Unknowns {
+        control: vec![None; p],
+        join: vec![None; p],
+        count: 0,
+    };
+    for (j, piece) in pieces.iter().enumerate() {
+        if piece.control.is_some() {
+            u.control[j] = Some(u.count);
+            u.count += 1;
+        }
+        if j + 1 < p {
+            u.join[j] = Some(u.count);
+            u.count += 1;
+        }
+    }
+    let start = |j: usize| if j == 0 { 0 } else { pieces[j - 1].end };
+    let first = s[0];
+    let last = pieces[p - 1].at;
+    // The pieces' ends and control points with unknowns x.
+    let ends = |x: &[Point], j: usize| -> (Point, Option<Point>, Point) {
+        let a = if j == 0 {
+            first
+        } else {
+            x[u.join[j - 1].unwrap()]
+        };
+        let b = u.join[j].map_or(last, |i| x[i]);
+        (a, u.control[j].map(|i| x[i]), b)
+    };
+    let mut x = vec![Point::ZERO; u.count];
+    for (j, piece) in pieces.iter().enumerate() {
+        if let (Some(i), Some(c)) = (u.control[j], piece.control) {
+            x[i] = c;
+        }
+        if let Some(i) = u.join[j] {
+            x[i] = piece.at;
+        }
+    }
+    let mut t = vec![0.0; s.len()];
+    for (j, piece) in pieces.iter().enumerate() {
+        let (b0, b1) = (start(j), piece.end);
+        for (k, tk) in t.iter_mut().enumerate().take(b1 + 1).skip(b0 + 1) {
+            *tk = (k - b0) as f64 / (b1 - b0) as f64;
+        }
+    }
+    let solve = |t: &[f64], x: &[Point]| -> Option<Vec<Point>> {
+        // A small pull towards the current points keeps the system definite where a
+        // control point has few samples.
+        const RIDGE: f64 = 1e-6;
+        let n = u.count;
+        let mut a = DMatrix::<f64>::identity(n, n) * RIDGE;
+        let mut b = DMatrix::<f64>::zeros(n, 2);
+        for (i, q) in x.iter().enumerate() {
+            b[(i, 0)] = RIDGE * q.x;
+            b[(i, 1)] = RIDGE * q.y;
+        }
+        for (j, piece) in pieces.iter().enumerate() {
+            for k in start(j) + 1..=piece.end {
+                let v = t[k];
+                let (wa, wc, wb) = match piece.control {
+                    Some(_) => ((1.0 - v) * (1.0 - v), 2.0 * v * (1.0 - v), v * v),
+                    None => (1.0 - v, 0.0, v),
+                };
+                // Each term: the unknown's index (None: a fixed end) and its weight.
+                let from = if j == 0 { None } else { u.join[j - 1] };
+                let terms = [(from, wa), (u.control[j], wc), (u.join[j], wb)];
+                let mut r = s[k].to_vec2();
+                if from.is_none() {
+                    r -= first.to_vec2() * wa;
+                }
+                if u.join[j].is_none() {
+                    r -= last.to_vec2() * wb;
+                }
+                for &(i, wi) in &terms {
+                    let Some(i) = i else { continue };
+                    b[(i, 0)] += wi * r.x;
+                    b[(i, 1)] += wi * r.y;
+                    for &(l, wl) in &terms {
+                        if let Some(l) = l {
+                            a[(i, l)] += wi * wl;
+                        }
+                    }
+                }
+            }
+        }
+        let sol = a.cholesky()?.solve(&b);
+        Some(
+            (0..n)
+                .map(|i| Point::new(sol[(i, 0)], sol[(i, 1)]))
+                .collect(),
+        )
+    };
+    let Some(x1) = solve(&t, &x) else { return };
+    for (j, piece) in pieces.iter().enumerate() {
+        let (a, c, b) = ends(&x1, j);
+        for k in start(j) + 1..piece.end {
+            t[k] = match c {
+                Some(c) => closest(a, c, b, s[k], t[k]).0,
+                None => {
+                    let ab = b - a;
+                    ((s[k] - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0)
+                }
+            };
+        }
+    }
+    let Some(x2) = solve(&t, &x1) else { return };
+    let a2 = accuracy * accuracy;
+    // Every sample after a piece's start within the accuracy of the piece (a join's sample is
+    // held to the piece it ends, though the next may be nearer).
+    let fits = |x: &[Point]| {
+        (0..p).all(|j| {
+            let (a, c, b) = ends(x, j);
+            let ks = start(j) + 1..=pieces[j].end;
+            match c {
+                Some(c) => {
+                    let q = kurbo::QuadBez::new(a, c, b);
+                    ks.into_iter().all(|k| {
+                        (kurbo::ParamCurve::eval(&q, t[k]) - s[k]).hypot2() <= a2
+                            || closest(a, c, b, s[k], t[k]).1 <= a2
+                    })
+                }
+                None => {
+                    let chord = Line::new(a, b);
+                    ks.into_iter()
+                        .all(|k| chord.nearest(s[k], 1e-9).distance_sq <= a2)
+                }
+            }
+        })
+    };
+    // Where the full step leaves a sample too far, half of it often does not.
+    let x2 = if fits(&x2) {
+        x2
+    } else {
+        let half: Vec<Point> = x.iter().zip(&x2).map(|(a, b)| a.midpoint(*b)).collect();
+        if !fits(&half) {
+            return;
+        }
+        half
+    };
+    for (j, piece) in pieces.iter_mut().enumerate() {
+        let (_, c, b) = ends(&x2, j);
+        piece.control = c;
+        piece.at = b;
+    }
 }
 
 fn emit(pieces: &[Piece], out: &mut BezPath) {
@@ -379,6 +557,23 @@ mod tests {
         assert!(v > 0.997, "iou {v}");
     }
 
+    /// IoU of the region between a side `s` (from x = 0 to x = 600) and a base line at `base`,
+    /// with the side fitted by `pieces`, against the same region with the side as sampled;
+    /// first checks that the fit stays within the accuracy.
+    fn iou_under(s: &[Point], pieces: &[Piece], base: f64, accuracy: f64) -> f64 {
+        let mut fitted = BezPath::new();
+        fitted.move_to(s[0]);
+        emit(pieces, &mut fitted);
+        assert!(max_distance_to(&fitted, s) <= accuracy + 0.05);
+        fitted.line_to(Point::new(600.0, base));
+        fitted.line_to(Point::new(0.0, base));
+        fitted.close_path();
+        let mut truth = s.to_vec();
+        truth.push(Point::new(600.0, base));
+        truth.push(Point::new(0.0, base));
+        iou(&flatten(&fitted, 0.01), &[truth])
+    }
+
     /// Relaxed joins leave the samples and bring a gently waving side closer, within the
     /// accuracy and with the same pieces.
     #[test]
@@ -399,24 +594,38 @@ mod tests {
             greedy_pieces.iter().any(|p| p.control.is_none()),
             "lines to relax"
         );
-        // The region between the side and a base line 50 units below, fitted and not.
-        let ring = |pieces: &[Piece]| {
-            let mut p = BezPath::new();
-            p.move_to(s[0]);
-            emit(pieces, &mut p);
-            p.line_to(Point::new(600.0, -50.0));
-            p.line_to(Point::new(0.0, -50.0));
-            p.close_path();
-            p
-        };
-        let mut truth = s.clone();
-        truth.push(Point::new(600.0, -50.0));
-        truth.push(Point::new(0.0, -50.0));
-        let (before, after) = (ring(&greedy_pieces), ring(&relaxed));
-        assert!(max_distance_to(&after, &s) <= accuracy + 0.05);
-        let iou_of = |p: &BezPath| iou(&flatten(p, 0.01), &[truth.clone()]);
-        let (b, a) = (iou_of(&before), iou_of(&after));
+        let (b, a) = (
+            iou_under(&s, &greedy_pieces, -50.0, accuracy),
+            iou_under(&s, &relaxed, -50.0, accuracy),
+        );
         assert!(a > b + 2e-4, "IoU {b} -> {a}");
+    }
+
+    /// The least-squares refit keeps the pieces, stays within the accuracy, and brings a run
+    /// of curves closer than the greedy fit with relaxed joins.
+    #[test]
+    fn a_refined_run_keeps_its_pieces_and_comes_closer() {
+        // A side that waves with a changing period, and a base line 80 units below it.
+        let s: Vec<Point> = (0..=600)
+            .map(|k| {
+                let x = k as f64;
+                Point::new(x, 6.0 * (x / 90.0 + (x / 260.0).powi(2)).sin())
+            })
+            .collect();
+        let accuracy = 0.9;
+        let mut before = greedy(&s, accuracy);
+        relax(&s, &mut before, accuracy);
+        let mut after = greedy(&s, accuracy);
+        relax(&s, &mut after, accuracy);
+        refine(&s, &mut after, accuracy);
+        assert_eq!(after.len(), before.len());
+        let kinds = |p: &[Piece]| p.iter().map(|q| q.control.is_some()).collect::<Vec<_>>();
+        assert_eq!(kinds(&after), kinds(&before));
+        let (ib, ia) = (
+            iou_under(&s, &before, -80.0, accuracy),
+            iou_under(&s, &after, -80.0, accuracy),
+        );
+        assert!(1.0 - ia < 0.8 * (1.0 - ib), "IoU {ib} -> {ia}");
     }
 
     #[test]

@@ -147,15 +147,20 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
     while let Some(f) = stack.pop() {
         let here = inside[f.index()].unwrap_or(false);
         let face = cdt.face(f);
-        // Edges seen from this face (hull edges in whichever direction has this face on its side).
-        let edges: Vec<_> = if let Some(inner) = face.as_inner() {
-            inner.adjacent_edges().to_vec()
+        // Edges seen from this face (hull edges in whichever direction has this face on its
+        // side); an inner face's three without allocating, since there are thousands.
+        let (three, hull);
+        let edges = if let Some(inner) = face.as_inner() {
+            three = inner.adjacent_edges();
+            &three[..]
         } else {
-            cdt.convex_hull()
+            hull = cdt
+                .convex_hull()
                 .map(|e| if e.face().fix() == f { e } else { e.rev() })
-                .collect()
+                .collect::<Vec<_>>();
+            &hull[..]
         };
-        for e in edges {
+        for &e in edges {
             let other = e.rev().face().fix();
             if inside[other.index()].is_none() {
                 let flip = cdt.is_constraint_edge(e.as_undirected().fix());
