@@ -139,8 +139,9 @@ pub fn to_quadratic(path: &BezPath) -> BezPath {
 /// Plain rounding moves each off-curve point up to half a unit in any direction; for a thin
 /// glyph that is a visible share of its area. Here each off-curve point goes to the one of its
 /// four grid neighbours that moves the curve least along the curve's normal (a move along the
-/// curve costs almost no area), and an on-curve point that is the midpoint of two off-curve
-/// points stays their exact midpoint, so TrueType implies it and it is never rounded at all.
+/// curve costs almost no area); an on-curve point that is the midpoint of two off-curve points
+/// stays their exact midpoint, so TrueType implies it and it is never rounded at all, and any
+/// other on-curve point goes to the neighbour that moves its two sides least.
 pub fn snap_to_grid(path: &BezPath) -> BezPath {
     let mut out = BezPath::new();
     let els = path.elements();
@@ -186,23 +187,52 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
             } else {
                 Vec2::new(0.0, 0.0)
             };
-            let (fx, fy) = (c.x.floor(), c.y.floor());
-            let mut best = (f64::INFINITY, c.round());
-            for (x, y) in [
-                (fx, fy),
-                (fx + 1.0, fy),
-                (fx, fy + 1.0),
-                (fx + 1.0, fy + 1.0),
-            ] {
-                let q = Point::new(x, y);
-                let cost = (q - c).dot(normal).abs() + 1e-3 * (q - c).hypot();
-                if cost < best.0 {
-                    best = (cost, q);
-                }
-            }
-            snapped[k] = Some(best.1);
+            snapped[k] = Some(nearest_grid_point(c, &[normal]));
         }
     }
+    // Each remaining on-curve point goes to the grid neighbour that moves its two sides least
+    // along their normals: along a smooth curve that is a move along the curve; at a corner of
+    // two axis-aligned sides, plain rounding.
+    let normal_of = |d: Vec2| {
+        if d.hypot2() > 1e-12 {
+            Vec2::new(-d.y, d.x).normalize()
+        } else {
+            Vec2::ZERO
+        }
+    };
+    // The points before and after the on-curve point ending segment k (for k = n: the start),
+    // in the contour's sequence of on- and off-curve points.
+    let before = |k: usize| ctrl(k).unwrap_or(if k == 0 { start } else { end(k - 1) });
+    let after = |k: usize| ctrl(k).unwrap_or(end(k));
+    // Whether the last segment ends on the start (else a closed contour's last side is the
+    // line back to it).
+    let returns = closed && n > 0 && end(n - 1) == start;
+    let snap_on = |k: usize| -> Point {
+        let p = if k == n { start } else { end(k) };
+        let prev = if k < n {
+            Some(before(k))
+        } else if returns {
+            Some(before(n - 1))
+        } else if closed && n > 0 {
+            Some(end(n - 1))
+        } else {
+            None
+        };
+        let next = if k == n || (returns && k + 1 == n) {
+            (n > 0).then(|| after(0))
+        } else if k + 1 < n {
+            Some(after(k + 1))
+        } else if closed {
+            Some(start)
+        } else {
+            None
+        };
+        let normals = [
+            prev.map(|q| normal_of(p - q)),
+            next.map(|q| normal_of(q - p)),
+        ];
+        nearest_grid_point(p, &normals.into_iter().flatten().collect::<Vec<_>>())
+    };
     // An on-curve point between two off-curve points that is their midpoint stays implied.
     let implied = |k: usize| -> Option<Point> {
         let next = if k + 1 < n {
@@ -219,17 +249,14 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
         ((p - c0.midpoint(c1)).hypot() < 1e-6)
             .then(|| snapped[k].unwrap().midpoint(snapped[next].unwrap()))
     };
-    let first = if closed && n > 0 && end(n - 1) == start {
-        implied(n - 1)
-    } else {
-        None
-    };
-    out.move_to(first.unwrap_or_else(|| start.round()));
+    let first = if returns { implied(n - 1) } else { None };
+    let start_point = first.unwrap_or_else(|| snap_on(n));
+    out.move_to(start_point);
     for k in 0..n {
         let p = if closed && k == n - 1 && end(k) == start {
-            first.unwrap_or_else(|| start.round())
+            start_point
         } else {
-            implied(k).unwrap_or_else(|| end(k).round())
+            implied(k).unwrap_or_else(|| snap_on(k))
         };
         match (segs[k], snapped[k]) {
             (PathEl::QuadTo(..), Some(c)) => out.quad_to(c, p),
@@ -239,6 +266,31 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
     if closed {
         out.close_path();
     }
+}
+
+/// The one of `p`'s four grid neighbours that moves it least along `normals` (summed), a
+/// plain distance breaking ties; plain rounding where there are no normals.
+fn nearest_grid_point(p: kurbo::Point, normals: &[kurbo::Vec2]) -> kurbo::Point {
+    use kurbo::Point;
+    if normals.iter().all(|n| n.hypot2() == 0.0) {
+        return p.round();
+    }
+    let (fx, fy) = (p.x.floor(), p.y.floor());
+    let mut best = (f64::INFINITY, p.round());
+    for (x, y) in [
+        (fx, fy),
+        (fx + 1.0, fy),
+        (fx, fy + 1.0),
+        (fx + 1.0, fy + 1.0),
+    ] {
+        let q = Point::new(x, y);
+        let cost =
+            normals.iter().map(|n| (q - p).dot(*n).abs()).sum::<f64>() + 1e-3 * (q - p).hypot();
+        if cost < best.0 {
+            best = (cost, q);
+        }
+    }
+    best.1
 }
 
 /// How many points (on- and off-curve, implied on-curve points left out) a glyph with this
@@ -681,5 +733,51 @@ impl FontMeta {
             modified: info.modified,
             extra_names: Vec::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use kurbo::{Point, Vec2};
+
+    fn on_curve_points(path: &BezPath) -> Vec<Point> {
+        path.elements()
+            .iter()
+            .filter_map(|e| e.end_point())
+            .collect()
+    }
+
+    /// An on-curve point along a straight diagonal side moves along the side, not across it;
+    /// the corners of an axis-aligned box round plainly.
+    #[test]
+    fn on_curve_points_snap_along_their_sides() {
+        let mut p = BezPath::new();
+        p.move_to((0.0, 0.0));
+        p.line_to((10.4, 10.6)); // the middle of the side from (0, 0) to (20.8, 21.2)
+        p.line_to((20.8, 21.2));
+        p.line_to((20.8, 0.0));
+        p.close_path();
+        let snapped = on_curve_points(&snap_to_grid(&p));
+        let side = Vec2::new(20.8, 21.2).normalize();
+        let normal = Vec2::new(-side.y, side.x);
+        let across = |q: Point| (q - Point::new(10.4, 10.6)).dot(normal).abs();
+        let plain = Point::new(10.4, 10.6).round();
+        assert!(
+            across(snapped[1]) < 0.5 * across(plain),
+            "{:?} moves {} across the side, plain rounding {}",
+            snapped[1],
+            across(snapped[1]),
+            across(plain)
+        );
+        let mut b = BezPath::new();
+        b.move_to((0.4, 0.6));
+        b.line_to((10.4, 0.6));
+        b.line_to((10.4, 20.6));
+        b.line_to((0.4, 20.6));
+        b.close_path();
+        let corners = on_curve_points(&snap_to_grid(&b));
+        let plain: Vec<Point> = on_curve_points(&b).iter().map(|q| q.round()).collect();
+        assert_eq!(corners, plain);
     }
 }
