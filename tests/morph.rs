@@ -160,9 +160,9 @@ fn t0_and_t1_reproduce_source_and_target() {
         .map(|g| g.ch)
         .collect();
     for (k, input, mean_floor, p5_floor) in [
-        // Measured: Kaiti (the templates' own style) 0.9809 / 0.9760, WenQuanYi 0.9811 / 0.9239.
-        (0, &source, 0.978, 0.97),
-        (1, &target, 0.975, 0.91),
+        // Measured: Kaiti (the templates' own style) 0.9833 / 0.9785, WenQuanYi 0.9846 / 0.9508.
+        (0, &source, 0.981, 0.975),
+        (1, &target, 0.981, 0.94),
     ] {
         let file = parse_bytes(out.fonts[k].clone());
         let written = Font::parse(&file).unwrap();
