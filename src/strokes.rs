@@ -22,7 +22,7 @@
 //! The result has one polygon per template stroke with exactly the template's vertex count, so
 //! two fonts decomposed against the same template are compatible by construction.
 
-use crate::cpd::{self, CpdParams};
+use crate::cpd::{self, Affine2, CpdParams, CpdStats};
 use crate::geometry::resample_closed;
 use crate::geometry::{cover, signed_area, Polygon};
 use crate::outline::Outline;
@@ -931,6 +931,8 @@ const RELOCATE_REACH: f64 = 200.0;
 const RELOCATE_AREA: f64 = 10.0;
 
 /// What moves a point onto the glyph's outline: the glyph, and its outline samples in a grid.
+/// Made once per glyph: they depend on the outline alone, not on a registration.
+#[derive(Clone, Copy)]
 struct Snapper<'a> {
     glyph: &'a Banded,
     grid: &'a SampleGrid,
@@ -1775,42 +1777,8 @@ pub fn decompose(
     if skel.points.len() < 3 {
         return Err(DecomposeError::NoSkeleton);
     }
-    let mut best = register_and_fit(template, outline, &skel, &params.affine, &params.nonrigid);
-    for (affine, nonrigid) in params.retry.iter().flatten() {
-        if best.iou >= params.retry_below {
-            break;
-        }
-        let other = register_and_fit(template, outline, &skel, affine, nonrigid);
-        let spent = [best.timings, other.timings];
-        if other.iou > best.iou {
-            best = other;
-        }
-        for (k, t) in best.timings.iter_mut().enumerate() {
-            *t = spent[0][k] + spent[1][k];
-        }
-    }
-    best.timings[0] = skeleton_time;
-    best.skeleton = skel;
-    Ok(best)
-}
-
-/// One registration of the template to the skeleton and the strokes fitted after it (the
-/// returned skeleton is left empty; the caller has it).
-fn register_and_fit(
-    template: &Template,
-    outline: &Outline,
-    skel: &Skeleton,
-    affine: &CpdParams,
-    nonrigid: &CpdParams,
-) -> Decomposition {
-    let mut warnings = Vec::new();
-    let mut timings = [0.0; 4];
-    let mut clock = std::time::Instant::now();
-    let mut lap = |k: usize, timings: &mut [f64; 4]| {
-        timings[k] += clock.elapsed().as_secs_f64();
-        clock = std::time::Instant::now();
-    };
-    // 1. Register medians to the skeleton: affine, then non-rigid.
+    let clock = std::time::Instant::now();
+    // The points both registrations move between: the skeleton's, and the template medians'.
     let x: Vec<Point> = thin(
         &skel.points.iter().map(|p| p.0).collect::<Vec<_>>(),
         MAX_SKELETON_POINTS,
@@ -1821,14 +1789,83 @@ fn register_and_fit(
         .flat_map(|s| s.median.iter().copied())
         .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
-    let (aff, st) = cpd::affine(&thin(&x, AFFINE_POINTS), &y, affine);
+    let samples = Samples::new(outline);
+    let grid = SampleGrid::new(&samples, 16.0);
+    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+    // Whether a point is inside the glyph is asked for every stroke vertex, several times.
+    let glyph = Banded::new(&rings, 8.0);
+    let snapper = Snapper {
+        glyph: &glyph,
+        grid: &grid,
+        samples: &samples,
+    };
+    // Counted with the stroke fit, which the samples are for.
+    let setup_time = clock.elapsed().as_secs_f64();
+    // A try whose affine parameters an earlier try had gets the same affine registration: it
+    // is kept rather than found again (the third try's is the first's).
+    let mut affines: Vec<(CpdParams, (Affine2, CpdStats))> = Vec::new();
+    let mut register = |affine: &CpdParams, nonrigid: &CpdParams| {
+        let clock = std::time::Instant::now();
+        let aff = match affines.iter().find(|(p, _)| p == affine) {
+            Some((_, a)) => *a,
+            None => {
+                let a = cpd::affine(&thin(&x, AFFINE_POINTS), &y, affine);
+                affines.push((*affine, a));
+                a
+            }
+        };
+        let seconds = clock.elapsed().as_secs_f64();
+        let mut d = register_and_fit(template, outline, &snapper, &x, &y, aff, nonrigid);
+        d.timings[1] = seconds;
+        d
+    };
+    let mut best = register(&params.affine, &params.nonrigid);
+    for (affine, nonrigid) in params.retry.iter().flatten() {
+        if best.iou >= params.retry_below {
+            break;
+        }
+        let other = register(affine, nonrigid);
+        let spent = [best.timings, other.timings];
+        if other.iou > best.iou {
+            best = other;
+        }
+        for (k, t) in best.timings.iter_mut().enumerate() {
+            *t = spent[0][k] + spent[1][k];
+        }
+    }
+    best.timings[0] = skeleton_time;
+    best.timings[3] += setup_time;
+    best.skeleton = skel;
+    Ok(best)
+}
+
+/// One registration of the template medians `y` to the skeleton points `x` (the affine part
+/// given, found by the caller), the non-rigid part, and the strokes fitted after it onto the
+/// outline's samples in `snapper` (the returned skeleton is left empty, and the affine time
+/// is the caller's to fill in).
+fn register_and_fit(
+    template: &Template,
+    outline: &Outline,
+    snapper: &Snapper,
+    x: &[Point],
+    y: &[Point],
+    (aff, st): (Affine2, CpdStats),
+    nonrigid: &CpdParams,
+) -> Decomposition {
+    let mut warnings = Vec::new();
+    let mut timings = [0.0; 4];
+    let mut clock = std::time::Instant::now();
+    let mut lap = |k: usize, timings: &mut [f64; 4]| {
+        timings[k] += clock.elapsed().as_secs_f64();
+        clock = std::time::Instant::now();
+    };
+    // 1. Medians registered to the skeleton: affine (given), then non-rigid.
     let mut iterations = [st.iterations, 0];
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "affine" });
     }
-    lap(1, &mut timings);
     let ya: Vec<Point> = y.iter().map(|p| aff.apply(*p)).collect();
-    let (field, _, st) = cpd::nonrigid(&x, &ya, nonrigid);
+    let (field, _, st) = cpd::nonrigid(x, &ya, nonrigid);
     iterations[1] = st.iterations;
     if !st.converged {
         warnings.push(Warning::NotConverged { stage: "non-rigid" });
@@ -1848,7 +1885,11 @@ fn register_and_fit(
 
     // 2. Cut the outline: each sample goes to the nearest carried stroke boundary that faces
     //    the same way.
-    let samples = Samples::new(outline);
+    let Snapper {
+        glyph,
+        grid,
+        samples,
+    } = *snapper;
     let edges = EdgeGrid::new(&carried, 32.0);
     let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
     let mut label = |p: Point, nrm: Vec2, radius: f64| -> Option<(f64, u16)> {
@@ -1890,10 +1931,6 @@ fn register_and_fit(
         }
     }
 
-    let grid = SampleGrid::new(&samples, 16.0);
-    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
-    // Whether a point is inside the glyph is asked for every stroke vertex, several times.
-    let glyph = Banded::new(&rings, 8.0);
     // 3. Register each stroke to its part of the outline.
     let mut strokes = Vec::with_capacity(template.strokes.len());
     for (s, st) in template.strokes.iter().enumerate() {
@@ -2129,11 +2166,7 @@ fn register_and_fit(
         template,
         outline,
         &before,
-        &Snapper {
-            glyph: &glyph,
-            grid: &grid,
-            samples: &samples,
-        },
+        snapper,
     );
     if !moved.is_empty() {
         before = cover(&outline.contours, &strokes, true);
