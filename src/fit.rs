@@ -201,7 +201,12 @@ struct Unknowns {
 /// Measured on the `fonts-test/` pairs (`zimorph bench morph`), hanzi IoU against relax
 /// alone, same points and size: KaitiM t = 0 0.9809 → 0.9829, SungtiL t = 0 0.9636 → 0.9652,
 /// WenQuanYi and FandolHei t = 1 +0.0003 and +0.0005; without the half step 0.9820 and 0.9648;
-/// a second refine adds 0.0002 for 15 % more outline time. Outline CPU +10–17 %.
+/// a second refine adds 0.0002 for 15 % more outline time. Outline CPU +10–17 %. Full fonts:
+/// KaitiM t = 0 0.9803 → 0.9824, SungtiL t = 0 0.9605 → 0.9621.
+///
+/// The normal equations are banded (a sample moves at most a join, a control point and the
+/// next join) but small: a run between corners has 2.5 pieces on average (SungtiL), so they are
+/// solved dense.
 fn refine(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
     let p = pieces.len();
     if p < 2 {

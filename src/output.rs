@@ -228,10 +228,10 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
             None
         };
         let normals = [
-            prev.map(|q| normal_of(p - q)),
-            next.map(|q| normal_of(q - p)),
+            prev.map_or(Vec2::ZERO, |q| normal_of(p - q)),
+            next.map_or(Vec2::ZERO, |q| normal_of(q - p)),
         ];
-        nearest_grid_point(p, &normals.into_iter().flatten().collect::<Vec<_>>())
+        nearest_grid_point(p, &normals)
     };
     // An on-curve point between two off-curve points that is their midpoint stays implied.
     let implied = |k: usize| -> Option<Point> {
@@ -268,8 +268,9 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
     }
 }
 
-/// The one of `p`'s four grid neighbours that moves it least along `normals` (summed), a
-/// plain distance breaking ties; plain rounding where there are no normals.
+/// The one of `p`'s four grid neighbours that moves it least along `normals` (summed; a zero
+/// normal counts for nothing), a plain distance breaking ties; plain rounding where every
+/// normal is zero.
 fn nearest_grid_point(p: kurbo::Point, normals: &[kurbo::Vec2]) -> kurbo::Point {
     use kurbo::Point;
     if normals.iter().all(|n| n.hypot2() == 0.0) {
