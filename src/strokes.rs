@@ -2014,7 +2014,7 @@ fn register_and_fit(
                 // A fit a little outside the glyph (off the outline on a thin stroke, or with
                 // its hidden end beyond a thin crossing stroke) has its outside vertices moved
                 // onto the outline before it is given up.
-                let clamped = clamp_inside(&followed, &glyph, &grid, &samples);
+                let clamped = clamp_inside(&followed, glyph, grid, samples);
                 (clamped != followed && ok(&clamped)).then_some(clamped)
             }
         };
@@ -2023,7 +2023,7 @@ fn register_and_fit(
         // that the carried template stroke (the same for both fits).
         let stand_in = std::cell::OnceCell::new();
         let make_stand_in = || {
-            sweep(c, &medians[s], &st.visible, outline, &glyph)
+            sweep(c, &medians[s], &st.visible, outline, glyph)
                 .filter(|p| ok(p))
                 .unwrap_or_else(|| c.clone())
         };
@@ -2040,10 +2040,10 @@ fn register_and_fit(
                             &normals,
                             &st.key_points,
                             free_caps,
-                            &samples,
+                            samples,
                             &snap,
                             &claim,
-                            &glyph,
+                            glyph,
                             stop_tails,
                             &mut o,
                         );
@@ -2108,13 +2108,13 @@ fn register_and_fit(
             }
             // No stroke reaches outside the glyph: a vertex left outside (a reverted run, or a
             // point hidden in the template's font but exposed in this one) moves onto the outline.
-            let clamped = clamp_inside(&out, &glyph, &grid, &samples);
+            let clamped = clamp_inside(&out, glyph, grid, samples);
             if clamped != out && is_simple(&clamped) && signed_area(&clamped) > 0.0 {
                 out = clamped;
             }
             // Where this font's stroke is longer or wider than the template's, its end or corner
             // goes out to the outline.
-            let pushed = push_out(&out, &st.visible, &glyph, &grid, &samples);
+            let pushed = push_out(&out, &st.visible, glyph, grid, samples);
             if pushed != out && ok(&pushed) {
                 out = pushed;
             }
@@ -2141,10 +2141,10 @@ fn register_and_fit(
         // A pinned fit that already runs along every one of the stroke's own samples cannot
         // be bettered: the freed fit is not made (a quarter of KaitiM's strokes with a cap).
         let own = s as u16;
-        let pinned_along = has_cap.then(|| along_own(&out, own, &labels, &grid, &samples));
+        let pinned_along = has_cap.then(|| along_own(&out, own, &labels, grid, samples));
         if let Some(pinned) = pinned_along.filter(|&a| a < by_stroke[s].len()) {
             let (free, free_reverted) = fit_stroke(&ends);
-            if free != out && along_own(&free, own, &labels, &grid, &samples) > pinned {
+            if free != out && along_own(&free, own, &labels, grid, samples) > pinned {
                 out = free;
                 reverted = free_reverted;
             }
