@@ -932,11 +932,25 @@ const RELOCATE_AREA: f64 = 10.0;
 
 /// What moves a point onto the glyph's outline: the glyph, and its outline samples in a grid.
 /// Made once per glyph: they depend on the outline alone, not on a registration.
-#[derive(Clone, Copy)]
-struct Snapper<'a> {
-    glyph: &'a Banded,
-    grid: &'a SampleGrid,
-    samples: &'a Samples,
+struct Snapper {
+    glyph: Banded,
+    grid: SampleGrid,
+    samples: Samples,
+}
+
+impl Snapper {
+    fn new(outline: &Outline) -> Snapper {
+        let samples = Samples::new(outline);
+        let grid = SampleGrid::new(&samples, 16.0);
+        let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+        // Whether a point is inside the glyph is asked for every stroke vertex, several times.
+        let glyph = Banded::new(&rings, 8.0);
+        Snapper {
+            glyph,
+            grid,
+            samples,
+        }
+    }
 }
 
 /// The linear map (no translation) that carries a region with covariance `from` onto one with
@@ -1054,13 +1068,13 @@ fn relocate_lost(
             for m in maps {
                 let place = Affine::translate(ct.to_vec2()) * m * Affine::translate(-cf.to_vec2());
                 let mapped: Vec<Point> = strokes[s].iter().map(|&p| place * p).collect();
-                let clamped = clamp_inside(&mapped, snapper.glyph, snapper.grid, snapper.samples);
+                let clamped = clamp_inside(&mapped, &snapper.glyph, &snapper.grid, &snapper.samples);
                 let pushed = push_out(
                     &clamped,
                     &template.strokes[s].visible,
-                    snapper.glyph,
-                    snapper.grid,
-                    snapper.samples,
+                    &snapper.glyph,
+                    &snapper.grid,
+                    &snapper.samples,
                 );
                 let Some(poly) = [pushed, clamped, mapped]
                     .into_iter()
@@ -1789,16 +1803,7 @@ pub fn decompose(
         .flat_map(|s| s.median.iter().copied())
         .collect();
     let y = thin(&all_median, MAX_MEDIAN_POINTS);
-    let samples = Samples::new(outline);
-    let grid = SampleGrid::new(&samples, 16.0);
-    let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
-    // Whether a point is inside the glyph is asked for every stroke vertex, several times.
-    let glyph = Banded::new(&rings, 8.0);
-    let snapper = Snapper {
-        glyph: &glyph,
-        grid: &grid,
-        samples: &samples,
-    };
+    let snapper = Snapper::new(outline);
     // Counted with the stroke fit, which the samples are for.
     let setup_time = clock.elapsed().as_secs_f64();
     // A try whose affine parameters an earlier try had gets the same affine registration: it
@@ -1889,7 +1894,7 @@ fn register_and_fit(
         glyph,
         grid,
         samples,
-    } = *snapper;
+    } = snapper;
     let edges = EdgeGrid::new(&carried, 32.0);
     let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
     let mut label = |p: Point, nrm: Vec2, radius: f64| -> Option<(f64, u16)> {
@@ -2382,15 +2387,7 @@ mod tests {
         );
         let template = template_of(&[bar.clone(), off.clone()]);
         let mut strokes = vec![bar.clone(), off.clone()];
-        let samples = Samples::new(&glyph);
-        let grid = SampleGrid::new(&samples, 16.0);
-        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
-        let banded = Banded::new(&rings, 8.0);
-        let snapper = Snapper {
-            glyph: &banded,
-            grid: &grid,
-            samples: &samples,
-        };
+        let snapper = Snapper::new(&glyph);
         let before = cover(&glyph.contours, &strokes, true);
         let moved = relocate_lost(&mut strokes, &template, &glyph, &before, &snapper);
         assert_eq!(moved, vec![1]);
