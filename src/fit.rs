@@ -76,32 +76,31 @@ pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
 fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>> {
     let (p0, p2) = (s[i], s[j]);
     let a2 = accuracy * accuracy;
-    if line_fits(&s[i..=j], p0, p2, a2) {
+    if line_fits(&s[i + 1..j], p0, p2, a2) {
         return Some(None);
     }
     let (p1, u) = quad_through(&s[i..=j], p0, p2)?;
-    quad_fits(&s[i..=j], p0, p1, p2, &u, a2).then_some(Some(p1))
+    quad_fits(&s[i + 1..j], &u[1..u.len() - 1], p0, p1, p2, a2).then_some(Some(p1))
 }
 
-/// Whether every sample of `span` between its ends lies within √a2 of the segment p0–p2.
-fn line_fits(span: &[Point], p0: Point, p2: Point, a2: f64) -> bool {
+/// Whether every one of `samples` lies within √a2 of the segment p0–p2.
+fn line_fits(samples: &[Point], p0: Point, p2: Point, a2: f64) -> bool {
     let chord = Line::new(p0, p2);
-    span[1..span.len() - 1]
+    samples
         .iter()
         .all(|&p| chord.nearest(p, 1e-9).distance_sq <= a2)
 }
 
-/// Whether every sample of `span` between its ends lies within √a2 of the quadratic
-/// (p0, p1, p2); `u` holds the samples' parameters to start the nearest-point search from.
+/// Whether every one of `samples` lies within √a2 of the quadratic (p0, p1, p2); `u` holds
+/// their parameters to start the nearest-point search from.
 ///
 /// The curve's point at a sample's own parameter is tried first: any point of the curve within
 /// the accuracy is enough, and after [`quad_through`] most are, so the nearest-point search
 /// runs only for the rest.
-fn quad_fits(span: &[Point], p0: Point, p1: Point, p2: Point, u: &[f64], a2: f64) -> bool {
+fn quad_fits(samples: &[Point], u: &[f64], p0: Point, p1: Point, p2: Point, a2: f64) -> bool {
     let q = kurbo::QuadBez::new(p0, p1, p2);
-    (1..span.len() - 1).all(|k| {
-        (kurbo::ParamCurve::eval(&q, u[k]) - span[k]).hypot2() <= a2
-            || closest(p0, p1, p2, span[k], u[k]).1 <= a2
+    samples.iter().zip(u).all(|(&p, &v)| {
+        (kurbo::ParamCurve::eval(&q, v) - p).hypot2() <= a2 || closest(p0, p1, p2, p, v).1 <= a2
     })
 }
 
@@ -325,18 +324,8 @@ fn refine(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
             let (a, c, b) = ends(x, j);
             let ks = start(j) + 1..=pieces[j].end;
             match c {
-                Some(c) => {
-                    let q = kurbo::QuadBez::new(a, c, b);
-                    ks.into_iter().all(|k| {
-                        (kurbo::ParamCurve::eval(&q, t[k]) - s[k]).hypot2() <= a2
-                            || closest(a, c, b, s[k], t[k]).1 <= a2
-                    })
-                }
-                None => {
-                    let chord = Line::new(a, b);
-                    ks.into_iter()
-                        .all(|k| chord.nearest(s[k], 1e-9).distance_sq <= a2)
-                }
+                Some(c) => quad_fits(&s[ks.clone()], &t[ks], a, c, b, a2),
+                None => line_fits(&s[ks], a, b, a2),
             }
         })
     };
@@ -502,10 +491,11 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
         let refit =
             |span: &[Point], a: Point, c: Option<Point>, b: Point| -> Option<Option<Point>> {
                 match c {
-                    None => line_fits(span, a, b, a2).then_some(None),
+                    None => line_fits(&span[1..span.len() - 1], a, b, a2).then_some(None),
                     Some(_) => {
                         let (c, u) = quad_through(span, a, b)?;
-                        quad_fits(span, a, c, b, &u, a2).then_some(Some(c))
+                        let inner = 1..span.len() - 1;
+                        quad_fits(&span[inner.clone()], &u[inner], a, c, b, a2).then_some(Some(c))
                     }
                 }
             };

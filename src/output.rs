@@ -175,24 +175,7 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
         _ => None,
     };
     let end = |k: usize| segs[k].end_point().unwrap_or(start);
-    // Off-curve points, each moved to its best grid neighbour.
-    let mut snapped: Vec<Option<Point>> = vec![None; n];
-    for k in 0..n {
-        if let Some(c) = ctrl(k) {
-            let p0 = if k == 0 { start } else { end(k - 1) };
-            let d = end(k) - p0;
-            let d = if d.hypot2() > 1e-12 { d } else { c - p0 };
-            let normal = if d.hypot2() > 1e-12 {
-                Vec2::new(-d.y, d.x).normalize()
-            } else {
-                Vec2::new(0.0, 0.0)
-            };
-            snapped[k] = Some(nearest_grid_point(c, &[normal]));
-        }
-    }
-    // Each remaining on-curve point goes to the grid neighbour that moves its two sides least
-    // along their normals: along a smooth curve that is a move along the curve; at a corner of
-    // two axis-aligned sides, plain rounding.
+    // The unit normal of a direction; zero for none.
     let normal_of = |d: Vec2| {
         if d.hypot2() > 1e-12 {
             Vec2::new(-d.y, d.x).normalize()
@@ -200,6 +183,19 @@ fn snap_subpath(start: kurbo::Point, els: &[PathEl], out: &mut BezPath) {
             Vec2::ZERO
         }
     };
+    // Off-curve points, each moved to its best grid neighbour across its chord.
+    let mut snapped: Vec<Option<Point>> = vec![None; n];
+    for k in 0..n {
+        if let Some(c) = ctrl(k) {
+            let p0 = if k == 0 { start } else { end(k - 1) };
+            let d = end(k) - p0;
+            let d = if d.hypot2() > 1e-12 { d } else { c - p0 };
+            snapped[k] = Some(nearest_grid_point(c, &[normal_of(d)]));
+        }
+    }
+    // Each remaining on-curve point goes to the grid neighbour that moves its two sides least
+    // along their normals: along a smooth curve that is a move along the curve; at a corner of
+    // two axis-aligned sides, plain rounding.
     // The points before and after the on-curve point ending segment k (for k = n: the start),
     // in the contour's sequence of on- and off-curve points.
     let before = |k: usize| ctrl(k).unwrap_or(if k == 0 { start } else { end(k - 1) });

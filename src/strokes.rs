@@ -1068,7 +1068,8 @@ fn relocate_lost(
             for m in maps {
                 let place = Affine::translate(ct.to_vec2()) * m * Affine::translate(-cf.to_vec2());
                 let mapped: Vec<Point> = strokes[s].iter().map(|&p| place * p).collect();
-                let clamped = clamp_inside(&mapped, &snapper.glyph, &snapper.grid, &snapper.samples);
+                let clamped =
+                    clamp_inside(&mapped, &snapper.glyph, &snapper.grid, &snapper.samples);
                 let pushed = push_out(
                     &clamped,
                     &template.strokes[s].visible,
@@ -2166,13 +2167,7 @@ fn register_and_fit(
     // The gaps and the IoU come from one measure of the strokes against the glyph; it is made
     // again (the IoU alone) only if a stroke grew.
     let mut before = cover(&outline.contours, &strokes, true);
-    let moved = relocate_lost(
-        &mut strokes,
-        template,
-        outline,
-        &before,
-        snapper,
-    );
+    let moved = relocate_lost(&mut strokes, template, outline, &before, snapper);
     if !moved.is_empty() {
         before = cover(&outline.contours, &strokes, true);
         warnings.extend(
