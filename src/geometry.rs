@@ -293,11 +293,7 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     // inside the box; the edges it doubles along the box's sides lie outside p, where they
     // cross nothing of p's and cancel in any ray that passes them.
     let m = 1.0;
-    let window = (px0 - m, py0 - m, px1 + m, py1 + m);
-    let near: Vec<Polygon> = rings_near(rings, (px0, py0, px1, py1))
-        .map(|r| clip_to_box(r, window))
-        .filter(|r| r.len() >= 3)
-        .collect();
+    let near = rings_within(rings, (px0 - m, py0 - m, px1 + m, py1 + m));
     if near.is_empty() {
         return 0.0;
     }
@@ -306,6 +302,17 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     }
     let a = [p.to_vec()];
     shapes_area(&to_rings(&a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
+}
+
+/// The part of the region `rings` within the box `window`: the rings that reach into it,
+/// clipped to it ([`clip_to_box`]). Every winding number inside the box is kept, so any area
+/// measure of the region within the box can be made on these, which are far shorter than a
+/// glyph's whole outline.
+pub fn rings_within(rings: &[Polygon], window: (f64, f64, f64, f64)) -> Vec<Polygon> {
+    rings_near(rings, window)
+        .map(|r| clip_to_box(r, window))
+        .filter(|r| r.len() >= 3)
+        .collect()
 }
 
 /// A ring clipped to the box (x0, y0, x1, y1) (Sutherland–Hodgman, one side at a time). Every

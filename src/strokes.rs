@@ -123,6 +123,9 @@ pub struct Decomposition {
     pub strokes: Vec<Polygon>,
     /// IoU of the union of `strokes` against the glyph.
     pub iou: f64,
+    /// The IoU a retry is judged by: before the strokes' ends were stretched
+    /// ([`stretch_ends`]).
+    retry_iou: f64,
     pub warnings: Vec<Warning>,
     /// What it was registered against, for drawings.
     pub skeleton: Skeleton,
@@ -715,17 +718,13 @@ const CORNER_SPAN: f64 = 6.0;
 /// How far a stroke vertex may move to take an uncovered corner (template units).
 const CORNER_REACH: f64 = 60.0;
 
-/// Every sharp convex corner of the glyph that no stroke covers is taken by the stroke nearest
-/// to it: that stroke's nearest vertex moves onto the corner, if the stroke stays simple, inside
-/// the glyph and covers more of it.
-///
-/// A Heiti or Songti stroke ends square, a serif has corners; the template's Kaiti strokes end
-/// round. The fit snaps the cap's vertices to the outline near the cap, but the corner itself
-/// falls between two of them, and the triangle beyond their chord is left to no stroke.
-fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
-    let rings: Vec<&[Point]> = strokes.iter().map(|s| s.as_slice()).collect();
-    let mut wanted: Vec<Point> = Vec::new();
+/// The sharp corners of the glyph's outline: each corner's point, whether it is convex (the
+/// glyph's inside turns less than half round it, as at a stroke's square end) or concave (a
+/// counter's corner, where two strokes meet), and a point 2 units off it on its bisector:
+/// inside the glyph at a convex corner, outside at a concave one.
+fn sharp_corners(outline: &Outline) -> Vec<(Point, bool, Point)> {
     let cos = CORNER_TURN.to_radians().cos();
+    let mut corners = Vec::new();
     for c in &outline.contours {
         let n = c.len();
         if n < 3 {
@@ -751,42 +750,75 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             }
             c[k]
         };
-        let turn: Vec<(f64, Vec2, Vec2)> = (0..n)
+        // Sharpness (1 − cos of the turn) with the turn's sense, and the directions in and out.
+        let turn: Vec<(f64, bool, Vec2, Vec2)> = (0..n)
             .map(|i| {
                 let (a, q, b) = (along(i, false), c[i], along(i, true));
                 let (d0, d1) = ((q - a).normalize(), (b - q).normalize());
-                let cross = d0.cross(d1);
-                // Sharpness: 1 − cos(turn) for a convex turn, 0 for a concave one.
-                let sharp = if cross > 0.0 { 1.0 - d0.dot(d1) } else { 0.0 };
-                (sharp, d0, d1)
+                (1.0 - d0.dot(d1), d0.cross(d1) > 0.0, d0, d1)
             })
             .collect();
         for i in 0..n {
-            let (sharp, d0, d1) = turn[i];
+            let (sharp, convex, d0, d1) = turn[i];
             // A neighbour within the span belongs to the same corner: only the sharpest of
             // them counts.
             let (prev, next) = ((i + n - 1) % n, (i + 1) % n);
-            let near = |k: usize| (c[k] - c[i]).hypot() < CORNER_SPAN;
+            let near = |k: usize| (c[k] - c[i]).hypot() < CORNER_SPAN && turn[k].1 == convex;
             let before = if near(prev) { turn[prev].0 } else { 0.0 };
             let after = if near(next) { turn[next].0 } else { 0.0 };
             if sharp <= 1.0 - cos || sharp <= before || sharp < after {
                 continue; // not sharp, or not the sharpest point of its corner
             }
-            // A point just inside the corner, on its bisector.
+            // The bisector of the two sides' inward normals points into the glyph at either
+            // kind of corner.
             let inward = Vec2::new(-d0.y - d1.y, d0.x + d1.x).normalize();
-            let probe = c[i] + inward * 2.0;
-            if rings
-                .iter()
-                .all(|r| crate::triangulate::winding(&[r], probe) == 0)
-            {
-                wanted.push(c[i]);
-            }
+            let side = if convex { 2.0 } else { -2.0 };
+            corners.push((c[i], convex, c[i] + inward * side));
         }
     }
+    corners
+}
+
+/// How much better a stroke fits the glyph with its vertex `v` moved to `q`: the area it gains
+/// inside the glyph less the area it gains outside, and the area gained outside alone. Moving
+/// one vertex changes the stroke by the triangle (prev, q, next) less the triangle (prev, p,
+/// next), as signed regions, so no overlay of the whole stroke is needed.
+///
+/// `rings` is the glyph's outline, or its part within a box that holds both triangles
+/// ([`crate::geometry::rings_within`]).
+fn vertex_move_gain(poly: &[Point], v: usize, q: Point, rings: &[Polygon]) -> (f64, f64) {
+    let n = poly.len();
+    let (prev, p, next) = (poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]);
+    let gained = signed_area(&[prev, q, next]) - signed_area(&[prev, p, next]);
+    let gained_inside =
+        signed_inside(&[prev, q, next], rings) - signed_inside(&[prev, p, next], rings);
+    let gained_outside = gained - gained_inside;
+    (gained_inside - gained_outside, gained_outside)
+}
+
+/// The glyph's sharp corners are made the strokes' own. A convex corner that no stroke covers
+/// is taken by the stroke nearest to it: that stroke's nearest vertex moves onto the corner, if
+/// the stroke stays simple and covers more of the glyph (and little more outside it). A concave
+/// corner that a stroke reaches over is given up by it: the one of its vertices near the
+/// corner whose move onto the corner takes most of the stroke back inside the glyph moves
+/// there, if the stroke stays simple and loses less inside than it gives up outside.
+///
+/// A Heiti or Songti stroke ends square, a serif has corners; the template's Kaiti strokes end
+/// round. The fit snaps the cap's vertices to the outline near the cap, but the corner itself
+/// falls between two of them, and the triangle beyond their chord is left to no stroke. Where
+/// two strokes meet at a right angle, the visible side of one ends a little before the corner
+/// and its hidden part goes on under the other: the chord between them cuts across the
+/// counter's corner.
+fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
+    let corners = sharp_corners(outline);
+    let covers = |poly: &[Point], p: Point| crate::triangulate::winding(&[poly], p) != 0;
     let mut simple: Vec<Option<bool>> = vec![None; strokes.len()];
     // A vertex placed on one corner keeps it.
     let mut placed: Vec<(usize, usize)> = Vec::new();
-    for q in wanted {
+    for &(q, convex, probe) in &corners {
+        if !convex || strokes.iter().any(|s| covers(s, probe)) {
+            continue;
+        }
         // The nearest vertex of any stroke within reach.
         let mut best: Option<(f64, usize, usize)> = None;
         for (s, poly) in strokes.iter().enumerate() {
@@ -799,16 +831,10 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         }
         let Some((_, s, v)) = best else { continue };
         let poly = &strokes[s];
-        let n = poly.len();
-        let (prev, p, next) = (poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]);
-        // Moving one vertex changes the stroke by the triangle (prev, q, next) less the
-        // triangle (prev, p, next), as signed regions: the area it gains, and the part of
-        // that inside the glyph, need no overlay of the whole stroke.
-        let gained = signed_area(&[prev, q, next]) - signed_area(&[prev, p, next]);
-        let gained_inside = signed_inside(&[prev, q, next], &outline.contours)
-            - signed_inside(&[prev, p, next], &outline.contours);
+        let (net, outside) = vertex_move_gain(poly, v, q, &outline.contours);
+        let gained_inside = net + outside;
         if gained_inside <= 0.0
-            || gained - gained_inside > GROWN_OUTSIDE * gained_inside
+            || outside > GROWN_OUTSIDE * gained_inside
             || !*simple[s].get_or_insert_with(|| is_simple(poly))
             || !stays_simple(poly, v, q)
         {
@@ -817,7 +843,61 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         strokes[s][v] = q;
         placed.push((s, v));
     }
+    for &(q, convex, probe) in &corners {
+        if convex {
+            continue;
+        }
+        for s in 0..strokes.len() {
+            let poly = &strokes[s];
+            let (x0, y0, x1, y1) = crate::geometry::bbox(poly);
+            let in_box = (x0..=x1).contains(&probe.x) && (y0..=y1).contains(&probe.y);
+            if !in_box || !covers(poly, probe) || !*simple[s].get_or_insert_with(|| is_simple(poly))
+            {
+                continue;
+            }
+            // The vertices within reach are the candidates.
+            let n = poly.len();
+            // A move that gives up outside area takes some of the stroke's area.
+            let shrinks = |v: usize| {
+                let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
+                signed_area(&[prev, q, next]) < signed_area(&[prev, poly[v], next])
+            };
+            let near: Vec<(f64, usize)> = (0..n)
+                .map(|v| ((poly[v] - q).hypot2(), v))
+                .filter(|&(d2, v)| {
+                    d2 <= CONCAVE_REACH * CONCAVE_REACH && !placed.contains(&(s, v)) && shrinks(v)
+                })
+                .collect();
+            if near.is_empty() {
+                continue;
+            }
+            // All the candidates' triangles lie in the box of the candidates, their neighbours
+            // and the corner: the outline there is all the measures need.
+            let around = near
+                .iter()
+                .flat_map(|&(_, v)| [poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]]);
+            let (x0, y0, x1, y1) =
+                crate::geometry::bbox(around.chain([q]).collect::<Vec<_>>().iter());
+            let local = crate::geometry::rings_within(
+                &outline.contours,
+                (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0),
+            );
+            let best = near
+                .iter()
+                .map(|&(_, v)| (vertex_move_gain(poly, v, q, &local), v))
+                .filter(|&((net, outside), _)| net > 0.0 && outside < 0.0)
+                .max_by(|a, b| a.0 .0.total_cmp(&b.0 .0));
+            let Some((_, v)) = best else { continue };
+            if stays_simple(poly, v, q) {
+                strokes[s][v] = q;
+                placed.push((s, v));
+            }
+        }
+    }
 }
+
+/// How far a stroke vertex may move to give up a concave corner (template units).
+const CONCAVE_REACH: f64 = 90.0;
 
 /// The farthest a stroke vertex moves to fill a gap (template units): a gap wider than this is
 /// not a stroke's missing margin but a stroke of its own (or a part no stroke was found for).
@@ -843,23 +923,8 @@ fn fill_gaps(
     strokes: &mut [Vec<Point>],
     template: &Template,
     outline: &Outline,
-    gaps: Vec<Vec<Polygon>>,
+    gaps: &Gaps,
 ) -> bool {
-    let gaps: Vec<(Vec<Polygon>, (f64, f64, f64, f64))> = gaps
-        .into_iter()
-        .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
-        .map(|g| {
-            let b = crate::geometry::bbox(g.iter().flatten());
-            (g, b)
-        })
-        .collect();
-    if gaps.is_empty() {
-        return false;
-    }
-    let rings: Vec<Vec<&[Point]>> = gaps
-        .iter()
-        .map(|(g, _)| g.iter().map(|r| r.as_slice()).collect())
-        .collect();
     let mut changed = false;
     for (poly, st) in strokes.iter_mut().zip(&template.strokes) {
         if poly.len() < 3 || !is_simple(poly) {
@@ -878,16 +943,10 @@ fn fill_gaps(
         let mut moved = false;
         for (v, (&p, &nrm)) in poly.iter().zip(&normals).enumerate() {
             let probe = p + nrm;
-            let Some(g) = (0..gaps.len()).find(|&g| {
-                let (x0, y0, x1, y1) = gaps[g].1;
-                (x0..=x1).contains(&probe.x)
-                    && (y0..=y1).contains(&probe.y)
-                    && crate::triangulate::winding(&rings[g], probe) != 0
-            }) else {
+            let Some(g) = gaps.find(probe) else {
                 continue;
             };
-            let gap = &gaps[g].0;
-            let Some(t) = ray_to_boundary(gap, probe, nrm) else {
+            let Some(t) = ray_to_boundary(&gaps.shapes[g], probe, nrm) else {
                 continue;
             };
             let q = probe + nrm * t;
@@ -895,12 +954,7 @@ fn fill_gaps(
             // slivers: the morph's mesh is built on them.
             let upright = |t: &[u16; 3]| {
                 let at = |k: u16| if k as usize == v { q } else { out[k as usize] };
-                let tri = [at(t[0]), at(t[1]), at(t[2])];
-                let longest = (tri[1] - tri[0])
-                    .hypot2()
-                    .max((tri[2] - tri[1]).hypot2())
-                    .max((tri[0] - tri[2]).hypot2());
-                2.0 * signed_area(&tri) >= FILL_MIN_FATNESS * longest
+                fatness(&[at(t[0]), at(t[1]), at(t[2])]) >= FILL_MIN_FATNESS
             };
             if t + 1.0 > FILL_REACH || !around[v].iter().all(upright) || !stays_simple(&out, v, q) {
                 continue;
@@ -908,15 +962,215 @@ fn fill_gaps(
             out[v] = q;
             moved = true;
         }
-        if moved
-            && signed_area(&out) > 0.0
-            && outside_share(&out, &outline.contours) <= GROWN_OUTSIDE
-        {
+        if moved && fits_grown(&out, outline) {
             *poly = out;
             changed = true;
         }
     }
     changed
+}
+
+/// A triangle's fatness: 2·area / longest edge², negative if it is inverted.
+fn fatness(tri: &[Point; 3]) -> f64 {
+    let longest = (tri[1] - tri[0])
+        .hypot2()
+        .max((tri[2] - tri[1]).hypot2())
+        .max((tri[0] - tri[2]).hypot2());
+    2.0 * signed_area(tri) / longest.max(1e-12)
+}
+
+/// A stroke grown into a gap may be kept: it is counter-clockwise and has no more than
+/// [`GROWN_OUTSIDE`] of its area outside the glyph.
+fn fits_grown(p: &[Point], outline: &Outline) -> bool {
+    signed_area(p) > 0.0 && outside_share(p, &outline.contours) <= GROWN_OUTSIDE
+}
+
+/// The parts of a glyph no stroke covers, as [`fill_gaps`] and [`stretch_ends`] read them:
+/// those with at least [`FILL_MIN_AREA`], each with its bounding box.
+struct Gaps {
+    shapes: Vec<Vec<Polygon>>,
+    boxes: Vec<(f64, f64, f64, f64)>,
+}
+
+impl Gaps {
+    fn new(gaps: Vec<Vec<Polygon>>) -> Gaps {
+        let shapes: Vec<Vec<Polygon>> = gaps
+            .into_iter()
+            .filter(|g| crate::geometry::net_area(g) >= FILL_MIN_AREA)
+            .collect();
+        let boxes = shapes
+            .iter()
+            .map(|g| crate::geometry::bbox(g.iter().flatten()))
+            .collect();
+        Gaps { shapes, boxes }
+    }
+
+    fn is_empty(&self) -> bool {
+        self.shapes.is_empty()
+    }
+
+    /// The gap the point lies in.
+    fn find(&self, p: Point) -> Option<usize> {
+        (0..self.shapes.len()).find(|&g| {
+            let (x0, y0, x1, y1) = self.boxes[g];
+            (x0..=x1).contains(&p.x)
+                && (y0..=y1).contains(&p.y)
+                && crate::triangulate::winding(&self.shapes[g], p) != 0
+        })
+    }
+}
+
+/// The strokes' ends that stop short of a gap's far side are moved across it as a whole (see
+/// [`stretched`]), if the stroke stays simple, none of its template triangles turns thin (or
+/// thinner, if it was), little of it lies outside the glyph and it gains more inside the
+/// glyph than outside.
+///
+/// [`fill_gaps`] cannot fill these: at a square end, the vertices' normals miss the gap (they
+/// point off the corners), and a long move of the end's vertices alone folds their triangles.
+/// It runs after [`fill_gaps`], on the same gaps.
+fn stretch_ends(
+    strokes: &mut [Vec<Point>],
+    template: &Template,
+    outline: &Outline,
+    gaps: &Gaps,
+) -> bool {
+    let no_thinner = |before: &[Point], after: &[Point], t: &[u16; 3]| {
+        let (b, a) = (t.map(|k| before[k as usize]), t.map(|k| after[k as usize]));
+        fatness(&a) >= FILL_MIN_FATNESS || fatness(&a) >= fatness(&b) - 1e-9
+    };
+    // The stretched stroke `after` has little outside the glyph, and gains more of the glyph
+    // than of its outside, against `before`.
+    let closer = |before: &[Point], after: &[Point]| {
+        let inside = |p: &[Point]| crate::geometry::overlap_area(p, &outline.contours);
+        let a1 = signed_area(after);
+        let i1 = inside(after);
+        if a1 <= 0.0 || a1 - i1 > GROWN_OUTSIDE * a1 {
+            return false;
+        }
+        let (a0, i0) = (signed_area(before), inside(before));
+        i1 - i0 > (a1 - i1) - (a0 - i0)
+    };
+    let mut changed = false;
+    for (poly, st) in strokes.iter_mut().zip(&template.strokes) {
+        if poly.len() < 3 || !is_simple(poly) {
+            continue;
+        }
+        // Either end, the one before the widest gap first.
+        for _ in 0..2 {
+            let Some((i, d)) = end_into_gap(poly, gaps) else {
+                break;
+            };
+            let out = stretched(poly, i, d);
+            if !(st.triangles.iter().all(|t| no_thinner(poly, &out, t))
+                && is_simple(&out)
+                && closer(poly, &out))
+            {
+                break;
+            }
+            *poly = out;
+            changed = true;
+        }
+    }
+    changed
+}
+
+/// The least distance across a gap for which a stroke's end is stretched (template units).
+const STRETCH_LEAST: f64 = 8.0;
+/// The farthest a stroke end is stretched across a gap (template units).
+const STRETCH_REACH: f64 = 90.0;
+/// The part of a stretched stroke around the moved vertex that moves with it in full, as a
+/// length along the polygon either way (template units): a stroke end's cap.
+const STRETCH_CAP: f64 = 20.0;
+
+/// The edge of the stroke `poly` that ends it against a gap, and how the end moves across
+/// the gap: along the stroke's axis there, as far as the gap reaches. Of several such edges,
+/// the one with the widest gap before it.
+fn end_into_gap(poly: &[Point], gaps: &Gaps) -> Option<(usize, Vec2)> {
+    let n = poly.len();
+    let mut best: Option<(usize, Vec2)> = None;
+    for i in 0..n {
+        let m = poly[i].midpoint(poly[(i + 1) % n]);
+        let Some(base) = end_base(poly, i) else {
+            continue;
+        };
+        let u = (m - base).normalize();
+        let probe = m + u;
+        let reach = gaps
+            .find(probe)
+            .and_then(|g| ray_to_boundary(&gaps.shapes[g], probe, u))
+            .map(|t| t + 1.0)
+            .filter(|&t| (STRETCH_LEAST..=STRETCH_REACH).contains(&t));
+        if let Some(t) = reach {
+            if best.is_none_or(|(_, d)| t > d.hypot()) {
+                best = Some((i, u * t));
+            }
+        }
+    }
+    best
+}
+
+/// The middle of the two points [`STRETCH_AXIS`] along the polygon `poly` back from its edge
+/// `i` (from vertex i, and from vertex i + 1 the other way), if they lie near each other
+/// ([`STRETCH_TIP`]): then the edge is at a stroke's end, and from that middle to the edge is
+/// the stroke's axis.
+fn end_base(poly: &[Point], i: usize) -> Option<Point> {
+    let n = poly.len();
+    let walk = |dir: usize| {
+        let (mut a, mut k) = (0.0, if dir == 1 { (i + 1) % n } else { i });
+        for _ in 0..n / 2 {
+            let next = (k + dir) % n;
+            let step = (poly[next] - poly[k]).hypot();
+            if a + step >= STRETCH_AXIS {
+                return poly[k].lerp(poly[next], (STRETCH_AXIS - a) / step.max(1e-12));
+            }
+            a += step;
+            k = next;
+        }
+        poly[k]
+    };
+    let (a, b) = (walk(1), walk(n - 1));
+    ((a - b).hypot() < STRETCH_TIP * STRETCH_AXIS).then(|| a.midpoint(b))
+}
+
+/// Two points [`STRETCH_AXIS`] back from an edge either way lie within this many times that
+/// of each other if the edge ends a stroke (across a stroke as wide as that, and far wider
+/// apart along a side or round a corner).
+const STRETCH_TIP: f64 = 1.2;
+
+/// How far back along a stroke's polygon its axis at an end is read (template units).
+const STRETCH_AXIS: f64 = 60.0;
+
+/// The polygon `poly` with its edge `i` (vertices i and i + 1) moved by `d`, and the vertices
+/// near it along the polygon moved with it: in full within [`STRETCH_CAP`] of it, then less
+/// and less, to not at all at twice |d| farther on. A stroke whose end stops short of the
+/// stroke it joins (the template's end hidden under it, this font's shown) reaches it so, its
+/// sides sliding along themselves, where moving the end's vertices alone would fold its
+/// triangles.
+fn stretched(poly: &[Point], i: usize, d: Vec2) -> Vec<Point> {
+    let n = poly.len();
+    let fade = 2.0 * d.hypot();
+    let weight = |a: f64| (1.0 - (a - STRETCH_CAP).max(0.0) / fade).max(0.0);
+    let mut out = poly.to_vec();
+    out[i] = poly[i] + d;
+    out[(i + 1) % n] = poly[(i + 1) % n] + d;
+    for dir in [1, n - 1] {
+        let (mut a, mut k) = (0.0, if dir == 1 { (i + 1) % n } else { i });
+        for _ in 0..n / 2 {
+            let next = (k + dir) % n;
+            a += (poly[next] - poly[k]).hypot();
+            k = next;
+            let w = weight(a);
+            if w <= 0.0 {
+                break;
+            }
+            // Either way round reaches this vertex: the nearer way's weight counts.
+            let moved = poly[k] + d * w;
+            if (out[k] - poly[k]).hypot2() < (d * w).hypot2() {
+                out[k] = moved;
+            }
+        }
+    }
+    out
 }
 
 /// A fitted stroke with more than this share of its area outside the glyph may lie beside the
@@ -1827,7 +2081,7 @@ pub fn decompose(
     };
     let mut best = register(&params.affine, &params.nonrigid);
     for (affine, nonrigid) in params.retry.iter().flatten() {
-        if best.iou >= params.retry_below {
+        if best.retry_iou >= params.retry_below {
             break;
         }
         let other = register(affine, nonrigid);
@@ -2176,16 +2430,24 @@ fn register_and_fit(
                 .map(|s| Warning::StrokeRelocated { stroke: s }),
         );
     }
-    let fidelity = if fill_gaps(&mut strokes, template, outline, before.gaps) {
-        cover(&outline.contours, &strokes, false).iou
-    } else {
-        before.iou
-    };
+    // Retries are judged on the IoU before the ends are stretched: a stretch makes up for
+    // the ends' length, not for a registration that put strokes in the wrong places, and the
+    // retry may find a better one.
+    let gaps = Gaps::new(before.gaps);
+    let mut fidelity = before.iou;
+    if !gaps.is_empty() && fill_gaps(&mut strokes, template, outline, &gaps) {
+        fidelity = cover(&outline.contours, &strokes, false).iou;
+    }
+    let retry_iou = fidelity;
+    if !gaps.is_empty() && stretch_ends(&mut strokes, template, outline, &gaps) {
+        fidelity = cover(&outline.contours, &strokes, false).iou;
+    }
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
     Decomposition {
         strokes,
         iou: fidelity,
+        retry_iou,
         warnings,
         skeleton: Skeleton::default(),
         medians,
@@ -2418,8 +2680,8 @@ mod tests {
         let template = template_of(&[vertical.clone(), short.clone()]);
         let mut strokes = vec![vertical.clone(), short.clone()];
         let before = iou(&strokes, &glyph.contours);
-        let gaps = gaps_of(&glyph, &strokes);
-        assert!(fill_gaps(&mut strokes, &template, &glyph, gaps));
+        let gaps = Gaps::new(gaps_of(&glyph, &strokes));
+        assert!(fill_gaps(&mut strokes, &template, &glyph, &gaps));
         let after = iou(&strokes, &glyph.contours);
         assert_eq!(strokes[1].len(), short.len());
         assert!(is_simple(&strokes[1]));
@@ -2433,9 +2695,90 @@ mod tests {
         let template = template_of(&[vertical.clone(), far.clone()]);
         let glyph = glyph_of(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]);
         let mut strokes = vec![vertical.clone(), far.clone()];
-        let gaps = gaps_of(&glyph, &strokes);
-        assert!(!fill_gaps(&mut strokes, &template, &glyph, gaps));
+        let gaps = Gaps::new(gaps_of(&glyph, &strokes));
+        assert!(!fill_gaps(&mut strokes, &template, &glyph, &gaps));
         assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
+    }
+
+    /// A horizontal stroke with a square end (one edge across it, whose two vertices' normals
+    /// point off its corners) that stops short of the vertical it joins: the vertices alone
+    /// cannot fill the gap, the stretched end does, with the vertex count kept, its far end
+    /// where it was and no template triangle turned thin.
+    #[test]
+    fn a_square_end_is_stretched_across_a_gap() {
+        let vertical = square(100.0, 0.0, 140.0, 300.0);
+        let glyph = glyph_of(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]);
+        let side = |y: f64, xs: &mut dyn Iterator<Item = i32>| -> Vec<Point> {
+            xs.map(|x| Point::new(x as f64 * 10.0, y)).collect()
+        };
+        let mut short = side(130.0, &mut (0..=8));
+        short.extend(side(170.0, &mut (0..=8).rev()));
+        let template = template_of(&[vertical.clone(), short.clone()]);
+        let mut strokes = vec![vertical.clone(), short.clone()];
+        let before = iou(&strokes, &glyph.contours);
+        let gaps = Gaps::new(gaps_of(&glyph, &strokes));
+        assert!(!fill_gaps(&mut strokes, &template, &glyph, &gaps));
+        assert!(stretch_ends(&mut strokes, &template, &glyph, &gaps));
+        let after = iou(&strokes, &glyph.contours);
+        assert!(before < 0.96 && after > 0.995, "IoU {before} -> {after}");
+        let end = &strokes[1];
+        assert_eq!(end.len(), short.len());
+        assert!(is_simple(end));
+        assert_eq!(
+            (end[0], end[17]),
+            (short[0], short[17]),
+            "the far end stays"
+        );
+        assert!((end[8].x - 100.0).abs() <= 1.5 && (end[9].x - 100.0).abs() <= 1.5);
+        let thin = template.strokes[1]
+            .triangles
+            .iter()
+            .filter(|t| fatness(&t.map(|k| end[k as usize])) < FILL_MIN_FATNESS)
+            .count();
+        let thin_before = template.strokes[1]
+            .triangles
+            .iter()
+            .filter(|t| fatness(&t.map(|k| short[k as usize])) < FILL_MIN_FATNESS)
+            .count();
+        assert!(
+            thin <= thin_before,
+            "{thin} thin triangles, {thin_before} before"
+        );
+    }
+
+    /// A stroke whose side is cut across a counter's corner (the chord from its last visible
+    /// point to its first hidden one) gives the corner up: the vertex whose move takes the
+    /// outside part back without losing inside moves onto the corner.
+    #[test]
+    fn a_concave_corner_is_given_up_by_the_stroke_reaching_over_it() {
+        let glyph = glyph_of(&[square(0.0, 0.0, 40.0, 300.0), square(0.0, 0.0, 200.0, 40.0)]);
+        let chord: Polygon = [
+            (0.0, 0.0),
+            (40.0, 0.0),
+            (60.0, 40.0),
+            (40.0, 60.0),
+            (40.0, 300.0),
+            (0.0, 300.0),
+        ]
+        .map(|(x, y)| Point::new(x, y))
+        .to_vec();
+        let bar = square(0.0, 0.0, 200.0, 40.0);
+        let mut strokes = vec![chord.clone(), bar.clone()];
+        let outside = |s: &[Polygon]| cover(&glyph.contours, s, false).outside;
+        assert!(
+            (outside(&strokes) - 200.0).abs() < 1e-3,
+            "outside {}",
+            outside(&strokes)
+        );
+        take_corners(&mut strokes, &glyph);
+        assert_eq!(strokes[1], bar, "the bar does not reach over the corner");
+        assert_eq!(strokes[0].len(), chord.len());
+        assert!(outside(&strokes) < 1e-3, "outside {}", outside(&strokes));
+        assert_eq!(
+            strokes[0][2], chord[2],
+            "the vertex whose move would lose inside stays"
+        );
+        assert_eq!(strokes[0][3], Point::new(40.0, 40.0));
     }
 
     /// Where another stroke joins this one's side, the way along the outline between two

@@ -31,10 +31,11 @@ impl HasPosition for Vertex {
 }
 
 /// Winding number of closed rings around `p`.
-pub fn winding(rings: &[&[Point]], p: Point) -> i32 {
+pub fn winding<R: AsRef<[Point]>>(rings: &[R], p: Point) -> i32 {
     rings
         .iter()
         .map(|ring| {
+            let ring = ring.as_ref();
             let n = ring.len();
             (0..n)
                 .map(|i| crossing(ring[i], ring[(i + 1) % n], p))
