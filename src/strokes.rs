@@ -796,6 +796,25 @@ fn vertex_move_gain(poly: &[Point], v: usize, q: Point, rings: &[Polygon]) -> (f
     (gained_inside - gained_outside, gained_outside)
 }
 
+/// The glyph's outline within the box of the corner `q` and the candidate vertices (stroke,
+/// vertex) with their neighbours: every triangle [`vertex_move_gain`] measures for moving one
+/// of them onto `q` lies in it, so the measures need no more of the outline.
+fn local_outline(
+    outline: &Outline,
+    strokes: &[Vec<Point>],
+    candidates: impl Iterator<Item = (usize, usize)>,
+    q: Point,
+) -> Vec<Polygon> {
+    let mut around = vec![q];
+    for (s, v) in candidates {
+        let poly = &strokes[s];
+        let n = poly.len();
+        around.extend([poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]]);
+    }
+    let (x0, y0, x1, y1) = crate::geometry::bbox(&around);
+    crate::geometry::rings_within(&outline.contours, (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0))
+}
+
 /// The glyph's sharp corners are made the strokes' own. A convex corner that no stroke covers
 /// is taken by the stroke nearest to it: that stroke's nearest vertex moves onto the corner, if
 /// the stroke stays simple and covers more of the glyph (and little more outside it). A concave
@@ -819,27 +838,35 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         if !convex || strokes.iter().any(|s| covers(s, probe)) {
             continue;
         }
-        // The nearest vertex of any stroke within reach.
-        let mut best: Option<(f64, usize, usize)> = None;
+        // The nearest vertices of any stroke within reach.
+        let mut near: Vec<(f64, usize, usize)> = Vec::new();
         for (s, poly) in strokes.iter().enumerate() {
             for (v, &p) in poly.iter().enumerate() {
                 let d = (p - q).hypot();
-                if d <= CORNER_REACH && best.is_none_or(|b| d < b.0) && !placed.contains(&(s, v)) {
-                    best = Some((d, s, v));
+                if d <= CORNER_REACH && !placed.contains(&(s, v)) {
+                    near.push((d, s, v));
                 }
             }
         }
-        let Some((_, s, v)) = best else { continue };
-        let poly = &strokes[s];
-        let (net, outside) = vertex_move_gain(poly, v, q, &outline.contours);
-        let gained_inside = net + outside;
-        if gained_inside <= 0.0
-            || outside > GROWN_OUTSIDE * gained_inside
-            || !*simple[s].get_or_insert_with(|| is_simple(poly))
-            || !stays_simple(poly, v, q)
-        {
-            continue;
+        near.sort_by(|a, b| a.0.total_cmp(&b.0));
+        near.truncate(CONVEX_CANDIDATES);
+        let local = local_outline(outline, strokes, near.iter().map(|&(_, s, v)| (s, v)), q);
+        let mut best: Option<(f64, usize, usize)> = None;
+        for &(_, s, v) in &near {
+            let poly = &strokes[s];
+            let (net, outside) = vertex_move_gain(poly, v, q, &local);
+            let gained_inside = net + outside;
+            if gained_inside <= 0.0
+                || outside > GROWN_OUTSIDE * gained_inside
+                || best.is_some_and(|b| b.0 >= net)
+                || !*simple[s].get_or_insert_with(|| is_simple(poly))
+                || !stays_simple(poly, v, q)
+            {
+                continue;
+            }
+            best = Some((net, s, v));
         }
+        let Some((_, s, v)) = best else { continue };
         strokes[s][v] = q;
         placed.push((s, v));
     }
@@ -871,17 +898,7 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             if near.is_empty() {
                 continue;
             }
-            // All the candidates' triangles lie in the box of the candidates, their neighbours
-            // and the corner: the outline there is all the measures need.
-            let around = near
-                .iter()
-                .flat_map(|&(_, v)| [poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]]);
-            let (x0, y0, x1, y1) =
-                crate::geometry::bbox(around.chain([q]).collect::<Vec<_>>().iter());
-            let local = crate::geometry::rings_within(
-                &outline.contours,
-                (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0),
-            );
+            let local = local_outline(outline, strokes, near.iter().map(|&(_, v)| (s, v)), q);
             let best = near
                 .iter()
                 .map(|&(_, v)| (vertex_move_gain(poly, v, q, &local), v))
@@ -896,14 +913,20 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     }
 }
 
+/// How many vertices nearest an uncovered convex corner are tried on it.
+const CONVEX_CANDIDATES: usize = 4;
 /// How far a stroke vertex may move to give up a concave corner (template units).
 const CONCAVE_REACH: f64 = 90.0;
 
 /// The farthest a stroke vertex moves to fill a gap (template units): a gap wider than this is
 /// not a stroke's missing margin but a stroke of its own (or a part no stroke was found for).
 /// On the first 1500 hanzi of WenQuanYi Micro Hei, 30 units raise the IoU mean from 0.970 to
-/// 0.974, 60 to 0.976, 90 to 0.977; SungtiL gains 0.003 at each.
-const FILL_REACH: f64 = 60.0;
+/// 0.974, 60 to 0.976, 90 to 0.977; SungtiL gains 0.003 at each. With the concave corners of
+/// [`take_corners`] and [`stretch_ends`], 90 against 60: WenQuanYi 0.9891 → 0.9896, FandolHei
+/// 0.9886 → 0.9894, SungtiL 0.9805 → 0.9806, KaitiM 0.9950 both; the synthetic styles' share correct stays.
+const FILL_REACH: f64 = 90.0;
+/// The farthest a stroke end is stretched across a gap (template units).
+const STRETCH_REACH: f64 = FILL_REACH;
 /// The least fatness (2·area / longest edge²) a template triangle at a moved vertex keeps.
 const FILL_MIN_FATNESS: f64 = 0.02;
 /// Gaps with less area than this are left (square template units).
@@ -1076,8 +1099,6 @@ fn stretch_ends(
 
 /// The least distance across a gap for which a stroke's end is stretched (template units).
 const STRETCH_LEAST: f64 = 8.0;
-/// The farthest a stroke end is stretched across a gap (template units).
-const STRETCH_REACH: f64 = 90.0;
 /// The part of a stretched stroke around the moved vertex that moves with it in full, as a
 /// length along the polygon either way (template units): a stroke end's cap.
 const STRETCH_CAP: f64 = 20.0;
@@ -2692,12 +2713,13 @@ mod tests {
         assert!(before < 0.955 && after > 0.97, "IoU {before} -> {after}");
 
         let far = crate::geometry::resample_closed(&square(0.0, 130.0, 30.0, 170.0), 10.0);
+        let vertical = square(150.0, 0.0, 190.0, 300.0);
         let template = template_of(&[vertical.clone(), far.clone()]);
-        let glyph = glyph_of(&[vertical.clone(), square(0.0, 130.0, 120.0, 170.0)]);
+        let glyph = glyph_of(&[vertical.clone(), square(0.0, 130.0, 170.0, 170.0)]);
         let mut strokes = vec![vertical.clone(), far.clone()];
         let gaps = Gaps::new(gaps_of(&glyph, &strokes));
         assert!(!fill_gaps(&mut strokes, &template, &glyph, &gaps));
-        assert_eq!(strokes[1], far, "a gap of 70 units is beyond the reach");
+        assert_eq!(strokes[1], far, "a gap of 120 units is beyond the reach");
     }
 
     /// A horizontal stroke with a square end (one edge across it, whose two vertices' normals
