@@ -816,8 +816,9 @@ fn local_outline(
 }
 
 /// The glyph's sharp corners are made the strokes' own. A convex corner that no stroke covers
-/// is taken by the stroke nearest to it: that stroke's nearest vertex moves onto the corner, if
-/// the stroke stays simple and covers more of the glyph (and little more outside it). A concave
+/// is taken by a stroke near it: of the [`CONVEX_CANDIDATES`] stroke vertices nearest to it, the
+/// one whose move onto the corner gains most moves there, if its stroke stays simple and covers
+/// more of the glyph (and little more outside it). A concave
 /// corner that a stroke reaches over is given up by it: the one of its vertices near the
 /// corner whose move onto the corner takes most of the stroke back inside the glyph moves
 /// there, if the stroke stays simple and loses less inside than it gives up outside.
@@ -882,9 +883,9 @@ fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             {
                 continue;
             }
-            // The vertices within reach are the candidates.
+            // The candidates are the vertices within reach whose move takes some of the
+            // stroke's area (as giving up outside area must).
             let n = poly.len();
-            // A move that gives up outside area takes some of the stroke's area.
             let shrinks = |v: usize| {
                 let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
                 signed_area(&[prev, q, next]) < signed_area(&[prev, poly[v], next])
@@ -923,7 +924,8 @@ const CONCAVE_REACH: f64 = 90.0;
 /// On the first 1500 hanzi of WenQuanYi Micro Hei, 30 units raise the IoU mean from 0.970 to
 /// 0.974, 60 to 0.976, 90 to 0.977; SungtiL gains 0.003 at each. With the concave corners of
 /// [`take_corners`] and [`stretch_ends`], 90 against 60: WenQuanYi 0.9891 → 0.9896, FandolHei
-/// 0.9886 → 0.9894, SungtiL 0.9805 → 0.9806, KaitiM 0.9950 both; the synthetic styles' share correct stays.
+/// 0.9886 → 0.9894, SungtiL 0.9805 → 0.9806, KaitiM 0.9950 both; the synthetic styles' share
+/// correct stays.
 const FILL_REACH: f64 = 90.0;
 /// The farthest a stroke end is stretched across a gap (template units).
 const STRETCH_REACH: f64 = FILL_REACH;
@@ -1099,7 +1101,7 @@ fn stretch_ends(
 
 /// The least distance across a gap for which a stroke's end is stretched (template units).
 const STRETCH_LEAST: f64 = 8.0;
-/// The part of a stretched stroke around the moved vertex that moves with it in full, as a
+/// The part of a stretched stroke beside the moved edge that moves with it in full, as a
 /// length along the polygon either way (template units): a stroke end's cap.
 const STRETCH_CAP: f64 = 20.0;
 
