@@ -83,6 +83,12 @@ fn piece(s: &[Point], i: usize, j: usize, accuracy: f64) -> Option<Option<Point>
     quad_fits(&s[i + 1..j], &u[1..u.len() - 1], p0, p1, p2, a2).then_some(Some(p1))
 }
 
+/// The parameter of the point of the segment a–b nearest to `q` (0 at a, 1 at b).
+fn segment_param(a: Point, b: Point, q: Point) -> f64 {
+    let ab = b - a;
+    ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0)
+}
+
 /// Whether every one of `samples` lies within √a2 of the segment p0–p2.
 fn line_fits(samples: &[Point], p0: Point, p2: Point, a2: f64) -> bool {
     let chord = Line::new(p0, p2);
@@ -308,10 +314,7 @@ fn refine(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
         for k in start(j) + 1..piece.end {
             t[k] = match c {
                 Some(c) => closest(a, c, b, s[k], t[k]).0,
-                None => {
-                    let ab = b - a;
-                    ((s[k] - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0)
-                }
+                None => segment_param(a, b, s[k]),
             };
         }
     }
@@ -456,9 +459,8 @@ fn relax(s: &[Point], pieces: &mut [Piece], accuracy: f64) {
             for (k, &q) in span.iter().enumerate() {
                 let (u, on) = match c {
                     None => {
-                        let ab = b - a;
-                        let u = ((q - a).dot(ab) / ab.hypot2().max(1e-12)).clamp(0.0, 1.0);
-                        (u, a + ab * u)
+                        let u = segment_param(a, b, q);
+                        (u, a + (b - a) * u)
                     }
                     Some(c) => {
                         // Samples are evenly spaced: their index is near enough their

@@ -1137,22 +1137,58 @@ fn end_into_gap(poly: &[Point], gaps: &Gaps) -> Option<(usize, Vec2)> {
 /// ([`STRETCH_TIP`]): then the edge is at a stroke's end, and from that middle to the edge is
 /// the stroke's axis.
 fn end_base(poly: &[Point], i: usize) -> Option<Point> {
-    let n = poly.len();
-    let walk = |dir: usize| {
-        let (mut a, mut k) = (0.0, if dir == 1 { (i + 1) % n } else { i });
-        for _ in 0..n / 2 {
-            let next = (k + dir) % n;
-            let step = (poly[next] - poly[k]).hypot();
-            if a + step >= STRETCH_AXIS {
-                return poly[k].lerp(poly[next], (STRETCH_AXIS - a) / step.max(1e-12));
+    let walk = |dir: Walk| {
+        let (mut before, mut last) = (0.0, poly[edge_start(poly, i, dir)]);
+        for (a, prev, k) in walk_from_edge(poly, i, dir) {
+            let step = (poly[k] - poly[prev]).hypot();
+            if before + step >= STRETCH_AXIS {
+                return poly[prev].lerp(poly[k], (STRETCH_AXIS - before) / step.max(1e-12));
             }
-            a += step;
-            k = next;
+            (before, last) = (a, poly[k]);
         }
-        poly[k]
+        last
     };
-    let (a, b) = (walk(1), walk(n - 1));
+    let (a, b) = (walk(Walk::Forward), walk(Walk::Back));
     ((a - b).hypot() < STRETCH_TIP * STRETCH_AXIS).then(|| a.midpoint(b))
+}
+
+/// Which way [`walk_from_edge`] goes round a polygon.
+#[derive(Clone, Copy)]
+enum Walk {
+    /// From the edge's second vertex onwards.
+    Forward,
+    /// From the edge's first vertex backwards.
+    Back,
+}
+
+/// The vertex a walk from edge `i` starts at.
+fn edge_start(poly: &[Point], i: usize, dir: Walk) -> usize {
+    match dir {
+        Walk::Forward => (i + 1) % poly.len(),
+        Walk::Back => i,
+    }
+}
+
+/// The vertices of `poly` met walking away from its edge `i` one way, at most half round:
+/// (length walked to the vertex, the vertex before it, the vertex).
+fn walk_from_edge(
+    poly: &[Point],
+    i: usize,
+    dir: Walk,
+) -> impl Iterator<Item = (f64, usize, usize)> + '_ {
+    let n = poly.len();
+    let step = match dir {
+        Walk::Forward => 1,
+        Walk::Back => n - 1,
+    };
+    let mut k = edge_start(poly, i, dir);
+    let mut a = 0.0;
+    (0..n / 2).map(move |_| {
+        let prev = k;
+        k = (k + step) % n;
+        a += (poly[k] - poly[prev]).hypot();
+        (a, prev, k)
+    })
 }
 
 /// Two points [`STRETCH_AXIS`] back from an edge either way lie within this many times that
@@ -1176,12 +1212,8 @@ fn stretched(poly: &[Point], i: usize, d: Vec2) -> Vec<Point> {
     let mut out = poly.to_vec();
     out[i] = poly[i] + d;
     out[(i + 1) % n] = poly[(i + 1) % n] + d;
-    for dir in [1, n - 1] {
-        let (mut a, mut k) = (0.0, if dir == 1 { (i + 1) % n } else { i });
-        for _ in 0..n / 2 {
-            let next = (k + dir) % n;
-            a += (poly[next] - poly[k]).hypot();
-            k = next;
+    for dir in [Walk::Forward, Walk::Back] {
+        for (a, _, k) in walk_from_edge(poly, i, dir) {
             let w = weight(a);
             if w <= 0.0 {
                 break;
