@@ -36,10 +36,11 @@ enum Command {
         /// Write a JSON report: per glyph the method, fidelity, mesh repairs and warnings.
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Fit accuracy of the outlines, in font units per 1000 units per em: smaller is closer
-        /// to the morphed shape and makes a larger font.
-        #[arg(long, default_value_t = zimorph::morph::FIT_ACCURACY, allow_negative_numbers = true)]
-        accuracy: f64,
+        /// Fit accuracy of the outlines, in font units per 1000 units per em, for every glyph:
+        /// smaller is closer to the morphed shape and makes a larger font (default: 0.9, and
+        /// finer, down to 0.45, while a glyph keeps about as many points as its inputs).
+        #[arg(long, allow_negative_numbers = true)]
+        accuracy: Option<f64>,
         /// Family name of the output font (default: made from the inputs' names and t).
         #[arg(long)]
         family_name: Option<String>,
@@ -68,10 +69,11 @@ enum Command {
         /// Write a JSON report (one for the whole family).
         #[arg(long)]
         report: Option<PathBuf>,
-        /// Fit accuracy of the outlines, in font units per 1000 units per em: smaller is closer
-        /// to the morphed shape and makes a larger font.
-        #[arg(long, default_value_t = zimorph::morph::FIT_ACCURACY, allow_negative_numbers = true)]
-        accuracy: f64,
+        /// Fit accuracy of the outlines, in font units per 1000 units per em, for every glyph:
+        /// smaller is closer to the morphed shape and makes a larger font (default: 0.9, and
+        /// finer, down to 0.45, while a glyph keeps about as many points as its inputs).
+        #[arg(long, allow_negative_numbers = true)]
+        accuracy: Option<f64>,
         /// Family name stem; each font is named "STEM T" (default: made from the inputs' names).
         #[arg(long)]
         family_name: Option<String>,
@@ -313,7 +315,7 @@ fn outcome(r: &zimorph::morph::MorphReport) -> Outcome {
 fn morph_options(
     args: &MorphArgs,
     family_name: Option<String>,
-    accuracy: f64,
+    accuracy: Option<f64>,
 ) -> zimorph::Result<zimorph::morph::MorphOptions> {
     use std::io::IsTerminal;
     Ok(zimorph::morph::MorphOptions {
@@ -322,7 +324,10 @@ fn morph_options(
         jobs: args.jobs,
         progress: !args.quiet && std::io::stderr().is_terminal(),
         strict: args.strict,
-        accuracy,
+        accuracy: accuracy.map_or(
+            zimorph::morph::Accuracy::Inputs,
+            zimorph::morph::Accuracy::Fixed,
+        ),
     })
 }
 
@@ -394,7 +399,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
         } => {
             let quiet = common.quiet;
             let opts = zimorph::variable::VariableOptions {
-                morph: morph_options(&common, family_name, zimorph::morph::FIT_ACCURACY)?,
+                morph: morph_options(&common, family_name, None)?,
                 max_masters: masters,
                 tolerance,
             };

@@ -43,8 +43,50 @@ use std::time::Instant;
 /// AR PL KaitiM GB → WenQuanYi Micro Hei (all GB2312, `bash scripts/bench-morph.sh`, relaxed
 /// joins): accuracy 1.0 gives hanzi IoU t = 0 0.9758, t = 1 0.9697 and a t = 0.5 font 1.40 × the
 /// inputs' mean size; 0.9 gives 0.9770, 0.9701 and 1.45 ×, the closest within the 1.5 × the
-/// size may take. `--accuracy` sets it.
+/// size may take. It is the coarsest a glyph is fitted by default; one whose inputs are drawn
+/// with more points is fitted finer ([`Accuracy::Inputs`]). `--accuracy` sets one accuracy for
+/// every glyph instead.
 pub const FIT_ACCURACY: f64 = 0.9;
+
+/// How closely the output outlines follow the morphed shape, in font units per 1000 units per
+/// em.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Accuracy {
+    /// Every glyph within this distance (`--accuracy`).
+    Fixed(f64),
+    /// The default: every glyph within [`FIT_ACCURACY`], and closer, down to half of it, as
+    /// far as it keeps about as many points as its inputs have between them (their counts
+    /// interpolated at t; see [`finer_accuracy`]). Where the inputs are drawn with many points
+    /// (a Songti's serifs, a Kaiti's brush curves) the output follows the morph as closely as
+    /// they were drawn; where they are drawn with few (a Heiti's straight sides), the glyph
+    /// keeps the default accuracy and no more points.
+    Inputs,
+}
+
+/// How a glyph's fitted point count grows as the accuracy gets finer: about as
+/// accuracy^−0.38. Measured on the fonts-test SungtiL subset's hanzi at t = 0: 0.9 → 0.45
+/// gives 1.30 × the points (2^0.38 = 1.30).
+const POINTS_EXPONENT: f64 = 0.38;
+
+/// The finer accuracy at which a glyph that has `points` points when fitted at `accuracy`
+/// would have about `budget` (points ∝ accuracy^−[`POINTS_EXPONENT`]), no finer than half of
+/// `accuracy`; `None` where that is not at least 5 % finer (the glyph already has about as
+/// many points as its budget, or more).
+///
+/// Measured on all of GB2312 (`bash scripts/bench-morph.sh`), against every glyph at
+/// [`FIT_ACCURACY`]: AR PL SungtiL GB → FandolHei hanzi IoU at t = 0 0.9686 → 0.9703 (p5
+/// 0.9391 → 0.9400), t = 1 0.9804 → 0.9827, the t = 0.5 font 1.06 → 1.11 × the inputs' mean
+/// size; AR PL KaitiM GB → WenQuanYi Micro Hei t = 0 0.9830 → 0.9854, t = 1 unchanged and the
+/// t = 0.5 font still 1.45 × (WenQuanYi is drawn with fewer points than the default fit
+/// makes, so a glyph halfway has no more to spend). Spending 1.2 × the inputs' points instead
+/// gives SungtiL 0.9722 for 1.23 ×. Wall time is unchanged within the machine's noise
+/// (`morph -t 0.5`, old and new builds in turn). Of the fonts-test SungtiL subset's 331 hanzi
+/// at t = 0, 253 are fitted finer and 42 of those end above their budget, by at most 7 %.
+pub fn finer_accuracy(points: usize, budget: f64, accuracy: f64) -> Option<f64> {
+    let finer =
+        (accuracy * (points as f64 / budget).powf(1.0 / POINTS_EXPONENT)).max(accuracy / 2.0);
+    (finer <= 0.95 * accuracy).then_some(finer)
+}
 
 /// A stroke morph is used only where the strokes reconstruct both glyphs at least this well
 /// (IoU of their union against the glyph): below it the strokes were not found, and morphing
@@ -225,13 +267,13 @@ pub struct MorphOptions {
     pub progress: bool,
     /// Refuse to make a font in which any glyph is a fallback.
     pub strict: bool,
-    /// Fit accuracy of the output outlines ([`FIT_ACCURACY`] is the default).
-    pub accuracy: f64,
+    /// Fit accuracy of the output outlines ([`Accuracy::Inputs`] is the default).
+    pub accuracy: Accuracy,
 }
 
 impl MorphOptions {
     /// The charset with every other option at its default: names made from the inputs, one
-    /// thread per core, no progress bar, fallbacks allowed, [`FIT_ACCURACY`].
+    /// thread per core, no progress bar, fallbacks allowed, [`Accuracy::Inputs`].
     pub fn new(charset: Charset) -> MorphOptions {
         MorphOptions {
             charset,
@@ -239,7 +281,7 @@ impl MorphOptions {
             jobs: None,
             progress: false,
             strict: false,
-            accuracy: FIT_ACCURACY,
+            accuracy: Accuracy::Inputs,
         }
     }
 }
@@ -276,8 +318,8 @@ pub struct Morph<'a> {
     pub templates: &'static Templates,
     pub params: DecomposeParams,
     pub upem: u16,
-    /// Fit accuracy of the outlines, in font units per 1000 units per em.
-    pub accuracy: f64,
+    /// Fit accuracy of the outlines.
+    pub accuracy: Accuracy,
 }
 
 /// The shape of a glyph prepared for interpolation.
@@ -285,6 +327,8 @@ pub(crate) enum Shape {
     Mesh {
         mesh: Mesh,
         arap: Box<Interpolator>,
+        /// The source's and the target's glyph point counts, as written in TrueType.
+        points: (usize, usize),
     },
     /// Fallback: the endpoint outlines in the template box (either may be missing).
     Endpoints(Option<BezPath>, Option<BezPath>),
@@ -347,7 +391,7 @@ impl<'a> Morph<'a> {
             templates: Templates::embedded()?,
             params: DecomposeParams::default(),
             upem,
-            accuracy: FIT_ACCURACY,
+            accuracy: Accuracy::Inputs,
         })
     }
 
@@ -441,6 +485,7 @@ impl<'a> Morph<'a> {
                     Ok((mesh, arap)) => Shape::Mesh {
                         mesh,
                         arap: Box::new(arap),
+                        points: (point_count(&s.path), point_count(&t.path)),
                     },
                     Err(reason) => fallback(&mut report, reason),
                 }
@@ -625,7 +670,7 @@ impl<'a> Morph<'a> {
     fn outline_at(&self, p: &Prepared, t: f64) -> BezPath {
         let to_out = self.to_out(t);
         match &p.shape {
-            Shape::Mesh { mesh, arap } => {
+            Shape::Mesh { mesh, arap, points } => {
                 if mesh.source.is_empty() {
                     return BezPath::new();
                 }
@@ -634,9 +679,22 @@ impl<'a> Morph<'a> {
                     .into_iter()
                     .map(|r| r.into_iter().map(|q| to_out * q).collect())
                     .collect();
-                let mut path = BezPath::new();
-                fit_rings(&rings, self.accuracy * self.upem as f64 / 1000.0, &mut path);
-                path
+                let fit = |accuracy: f64| {
+                    let mut path = BezPath::new();
+                    fit_rings(&rings, accuracy * self.upem as f64 / 1000.0, &mut path);
+                    path
+                };
+                match self.accuracy {
+                    Accuracy::Fixed(a) => fit(a),
+                    Accuracy::Inputs => {
+                        let path = fit(FIT_ACCURACY);
+                        let budget = lerp(points.0 as f64, points.1 as f64, t);
+                        match finer_accuracy(point_count(&path), budget, FIT_ACCURACY) {
+                            Some(a) => fit(a),
+                            None => path,
+                        }
+                    }
+                }
             }
             Shape::Endpoints(a, b) => {
                 let pick = if t <= 0.5 {
@@ -1047,7 +1105,9 @@ pub fn run_glyphs<'a, T: Send>(
     for &t in ts {
         check_t(t)?;
     }
-    check_accuracy(opts.accuracy)?;
+    if let Accuracy::Fixed(a) = opts.accuracy {
+        check_accuracy(a)?;
+    }
     let mut morph = Morph::new(source, target)?;
     morph.accuracy = opts.accuracy;
     let (slots, missing) = slots(&opts.charset, source, target);

@@ -737,7 +737,7 @@ impl VarGlyph {
     ) -> (GlyphReport, VarGlyph) {
         let clock = Instant::now();
         let g = match &p.shape {
-            Shape::Mesh { mesh, arap } => VarGlyph::moving(morph, &p, mesh, arap, opts),
+            Shape::Mesh { mesh, arap, .. } => VarGlyph::moving(morph, &p, mesh, arap, opts),
             Shape::Endpoints(a, b) => VarGlyph::switching(
                 a.as_ref(),
                 b.as_ref(),

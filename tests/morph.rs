@@ -9,7 +9,8 @@ use std::path::PathBuf;
 use zimorph::charset::{Charset, Class};
 use zimorph::compare::compare_fonts;
 use zimorph::input::{Font, FontFile, FontSpec};
-use zimorph::morph::{morph_fonts, Method, MorphOptions, MIN_STROKE_IOU};
+use zimorph::morph::{morph_fonts, Accuracy, Method, MorphOptions, FIT_ACCURACY, MIN_STROKE_IOU};
+use zimorph::output::point_count;
 
 fn options(charset: Charset) -> MorphOptions {
     MorphOptions::new(charset)
@@ -437,7 +438,7 @@ fn a_finer_fit_accuracy_is_closer_and_larger() {
     let charset = Charset::parse("chars:永国的我字").unwrap();
     let at = |accuracy: f64| {
         let opts = MorphOptions {
-            accuracy,
+            accuracy: Accuracy::Fixed(accuracy),
             ..options(charset.clone())
         };
         let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
@@ -449,4 +450,44 @@ fn a_finer_fit_accuracy_is_closer_and_larger() {
     let (fine, coarse) = (at(0.3), at(3.0));
     assert!(fine.0 > coarse.0, "sizes {} and {}", fine.0, coarse.0);
     assert!(fine.1 > coarse.1, "IoU {} and {}", fine.1, coarse.1);
+}
+
+/// By default a glyph whose inputs are drawn with more points than the default fit makes is
+/// fitted more closely, with about its inputs' point count: the `t = 0` font is closer to the
+/// source than a fixed 0.9 fit, and no glyph has much more than the larger of that fit's
+/// points and its source glyph's.
+#[test]
+fn the_default_fit_spends_the_inputs_points() {
+    let (fa, fb) = (open_font(KAI), open_font(HEI));
+    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+    let charset = Charset::parse("chars:永国的我字").unwrap();
+    let at = |accuracy: Accuracy| {
+        let opts = MorphOptions {
+            accuracy,
+            ..options(charset.clone())
+        };
+        let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
+        let file = parse_bytes(out.fonts[0].clone());
+        let written = Font::parse(&file).unwrap();
+        let iou = compare_fonts(&source, &written, &charset).mean(None);
+        let points: Vec<(char, usize)> = out
+            .report
+            .per_glyph
+            .iter()
+            .map(|g| (g.ch, g.points))
+            .collect();
+        (iou, points)
+    };
+    let (fixed, default) = (at(Accuracy::Fixed(FIT_ACCURACY)), at(Accuracy::Inputs));
+    assert!(default.0 > fixed.0, "IoU {} against {}", default.0, fixed.0);
+    let mut finer = 0;
+    for (&(ch, n), &(_, n_fixed)) in default.1.iter().zip(&fixed.1) {
+        let own = point_count(&source.glyph_for_char(ch).unwrap().unwrap().path);
+        assert!(
+            n as f64 <= (n_fixed as f64).max(1.15 * own as f64),
+            "{ch}: {n} points; {n_fixed} at {FIT_ACCURACY}, {own} in the source"
+        );
+        finer += (n > n_fixed) as usize;
+    }
+    assert!(finer > 0, "no glyph was fitted more closely");
 }
