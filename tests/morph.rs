@@ -429,25 +429,39 @@ fn a_panic_inside_one_glyph_becomes_a_named_fallback_and_the_font_is_still_made(
     assert_eq!(by_char('字').method, Method::Stroke);
 }
 
+/// The `t = 0` font of the fonts-test Kaiti → Heiti pair, five hanzi, fitted at `accuracy`:
+/// its size in bytes, its mean IoU against the source, and per glyph its point count and its
+/// source glyph's.
+fn kai_hei_at_0(accuracy: Accuracy) -> (usize, f64, Vec<(char, usize, usize)>) {
+    let (fa, fb) = (open_font(KAI), open_font(HEI));
+    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+    let charset = Charset::parse("chars:永国的我字").unwrap();
+    let opts = MorphOptions {
+        accuracy,
+        ..options(charset.clone())
+    };
+    let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
+    let file = parse_bytes(out.fonts[0].clone());
+    let written = Font::parse(&file).unwrap();
+    let iou = compare_fonts(&source, &written, &charset).mean(None);
+    let own = |ch: char| point_count(&source.glyph_for_char(ch).unwrap().unwrap().path);
+    let points = out
+        .report
+        .per_glyph
+        .iter()
+        .map(|g| (g.ch, g.points, own(g.ch)))
+        .collect();
+    (out.fonts[0].len(), iou, points)
+}
+
 /// A coarser fit accuracy writes fewer points and strays farther from the morphed shape; a finer
 /// one the reverse (the user's trade between size and closeness).
 #[test]
 fn a_finer_fit_accuracy_is_closer_and_larger() {
-    let (fa, fb) = (open_font(KAI), open_font(HEI));
-    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
-    let charset = Charset::parse("chars:永国的我字").unwrap();
-    let at = |accuracy: f64| {
-        let opts = MorphOptions {
-            accuracy: Accuracy::Fixed(accuracy),
-            ..options(charset.clone())
-        };
-        let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
-        let file = parse_bytes(out.fonts[0].clone());
-        let written = Font::parse(&file).unwrap();
-        let iou = compare_fonts(&source, &written, &charset).mean(None);
-        (out.fonts[0].len(), iou)
-    };
-    let (fine, coarse) = (at(0.3), at(3.0));
+    let (fine, coarse) = (
+        kai_hei_at_0(Accuracy::Fixed(0.3)),
+        kai_hei_at_0(Accuracy::Fixed(3.0)),
+    );
     assert!(fine.0 > coarse.0, "sizes {} and {}", fine.0, coarse.0);
     assert!(fine.1 > coarse.1, "IoU {} and {}", fine.1, coarse.1);
 }
@@ -458,31 +472,11 @@ fn a_finer_fit_accuracy_is_closer_and_larger() {
 /// points and its source glyph's.
 #[test]
 fn the_default_fit_spends_the_inputs_points() {
-    let (fa, fb) = (open_font(KAI), open_font(HEI));
-    let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
-    let charset = Charset::parse("chars:永国的我字").unwrap();
-    let at = |accuracy: Accuracy| {
-        let opts = MorphOptions {
-            accuracy,
-            ..options(charset.clone())
-        };
-        let out = morph_fonts(&source, &target, &[0.0], &opts).unwrap();
-        let file = parse_bytes(out.fonts[0].clone());
-        let written = Font::parse(&file).unwrap();
-        let iou = compare_fonts(&source, &written, &charset).mean(None);
-        let points: Vec<(char, usize)> = out
-            .report
-            .per_glyph
-            .iter()
-            .map(|g| (g.ch, g.points))
-            .collect();
-        (iou, points)
-    };
-    let (fixed, default) = (at(Accuracy::Fixed(FIT_ACCURACY)), at(Accuracy::Inputs));
-    assert!(default.0 > fixed.0, "IoU {} against {}", default.0, fixed.0);
+    let fixed = kai_hei_at_0(Accuracy::Fixed(FIT_ACCURACY));
+    let default = kai_hei_at_0(Accuracy::Inputs);
+    assert!(default.1 > fixed.1, "IoU {} against {}", default.1, fixed.1);
     let mut finer = 0;
-    for (&(ch, n), &(_, n_fixed)) in default.1.iter().zip(&fixed.1) {
-        let own = point_count(&source.glyph_for_char(ch).unwrap().unwrap().path);
+    for (&(ch, n, own), &(_, n_fixed, _)) in default.2.iter().zip(&fixed.2) {
         assert!(
             n as f64 <= (n_fixed as f64).max(1.15 * own as f64),
             "{ch}: {n} points; {n_fixed} at {FIT_ACCURACY}, {own} in the source"
