@@ -540,6 +540,20 @@ pub fn morph(
         mid / mean,
         points.iter().sum::<f64>() / points.len().max(1) as f64
     );
+    // How the default fit spent the inputs' points (crate::morph::Accuracy::Inputs), at t = 0.
+    let fitted: Vec<f64> = r.per_glyph.iter().filter_map(|g| g.accuracy).collect();
+    let finer: Vec<f64> = fitted
+        .iter()
+        .copied()
+        .filter(|&a| a < crate::morph::FIT_ACCURACY)
+        .collect();
+    out += &format!(
+        "fit at t=0: {} glyphs within {}, {} finer (mean accuracy {:.2})\n",
+        fitted.len() - finer.len(),
+        crate::morph::FIT_ACCURACY,
+        finer.len(),
+        finer.iter().sum::<f64>() / finer.len().max(1) as f64
+    );
     Ok(out)
 }
 

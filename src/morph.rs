@@ -160,6 +160,9 @@ pub struct GlyphReport {
     pub straight: usize,
     /// Points of the written glyph (at the first t written).
     pub points: usize,
+    /// The accuracy its outline was fitted within at that t, in font units per 1000 units per
+    /// em ([`Accuracy`]); none for a fallback, whose endpoint outline is written as it is.
+    pub accuracy: Option<f64>,
     pub warnings: Vec<String>,
     /// Whether the glyph could be read from the source and from the target font.
     #[serde(skip)]
@@ -186,6 +189,7 @@ impl GlyphReport {
             detour: 0.0,
             straight: 0,
             points: 0,
+            accuracy: None,
             warnings: Vec::new(),
             read,
             seconds: [0.0; 5],
@@ -667,12 +671,14 @@ impl<'a> Morph<'a> {
     }
 
     /// The prepared glyph's outline at `t`, in output units.
-    fn outline_at(&self, p: &Prepared, t: f64) -> BezPath {
+    /// The glyph's outline at `t` in output units, and the accuracy it was fitted within
+    /// (none for a fallback's endpoint outline).
+    fn outline_at(&self, p: &Prepared, t: f64) -> (BezPath, Option<f64>) {
         let to_out = self.to_out(t);
         match &p.shape {
             Shape::Mesh { mesh, arap, points } => {
                 if mesh.source.is_empty() {
-                    return BezPath::new();
+                    return (BezPath::new(), None);
                 }
                 let pts = arap.at(t);
                 let rings: Vec<Vec<Point>> = union(&mesh.polygons(&pts))
@@ -685,13 +691,13 @@ impl<'a> Morph<'a> {
                     path
                 };
                 match self.accuracy {
-                    Accuracy::Fixed(a) => fit(a),
+                    Accuracy::Fixed(a) => (fit(a), Some(a)),
                     Accuracy::Inputs => {
                         let path = fit(FIT_ACCURACY);
                         let budget = lerp(points.0 as f64, points.1 as f64, t);
                         match finer_accuracy(point_count(&path), budget, FIT_ACCURACY) {
-                            Some(a) => fit(a),
-                            None => path,
+                            Some(a) => (fit(a), Some(a)),
+                            None => (path, Some(FIT_ACCURACY)),
                         }
                     }
                 }
@@ -704,7 +710,7 @@ impl<'a> Morph<'a> {
                 };
                 let mut path = pick.cloned().unwrap_or_default();
                 path.apply_affine(to_out);
-                path
+                (path, None)
             }
         }
     }
@@ -723,18 +729,22 @@ impl<'a> Morph<'a> {
     /// A prepared glyph at every t of `ts`, with its report.
     fn evaluate(&self, mut p: Prepared, ts: &[f64]) -> (GlyphReport, Vec<OutGlyph>) {
         let clock = Instant::now();
+        let mut accuracy = Vec::with_capacity(ts.len());
         let glyphs: Vec<OutGlyph> = ts
             .iter()
             .map(|&t| {
                 let m = p.metrics_at(t);
+                let (path, a) = self.outline_at(&p, t);
+                accuracy.push(a);
                 OutGlyph {
-                    path: self.outline_at(&p, t),
+                    path,
                     advance: m.advance,
                     vertical: m.vertical,
                 }
             })
             .collect();
         p.report.points = glyphs.first().map_or(0, |g| point_count(&g.path));
+        p.report.accuracy = accuracy.first().copied().flatten();
         p.report.seconds[4] = clock.elapsed().as_secs_f64();
         (p.report, glyphs)
     }

@@ -113,15 +113,26 @@ fn morphed_fonts_are_valid_cover_both_inputs_and_are_reported_glyph_by_glyph() {
         let mut by_strokes = 0;
         for g in glyphs {
             let ch = g["ch"].as_str().unwrap().chars().next().unwrap();
+            // A morphed glyph is fitted within the default accuracy or finer, down to half of
+            // it (a blank one is not fitted at all); a fallback's endpoint outline is written
+            // as it is.
+            let fitted = || match g["accuracy"].as_f64() {
+                Some(a) => assert!((FIT_ACCURACY / 2.0..=FIT_ACCURACY).contains(&a), "{g}"),
+                None => assert_eq!(g["points"], 0, "{g}"),
+            };
             match g["method"].as_str().unwrap() {
                 "stroke" => {
                     for side in ["source_iou", "target_iou"] {
                         assert!(g[side].as_f64().unwrap() >= MIN_STROKE_IOU, "{g}");
                     }
+                    fitted();
                     by_strokes += 1;
                 }
-                "generic" => {}
-                "fallback" => assert!(g["reason"].is_string(), "fallback without a reason: {g}"),
+                "generic" => fitted(),
+                "fallback" => {
+                    assert!(g["reason"].is_string(), "fallback without a reason: {g}");
+                    assert!(g["accuracy"].is_null(), "{g}");
+                }
                 other => panic!("unknown method {other}"),
             }
             if zimorph::charset::is_gb2312_hanzi(ch) {
