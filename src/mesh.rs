@@ -263,15 +263,9 @@ pub fn compatible_triangulations(a: &[Point], b: &[Point]) -> Vec<Vec<[u32; 3]>>
     out
 }
 
-/// Shape quality of triangle `t` in `p`: twice its signed area over its longest edge squared
-/// (√3/2 for an equilateral triangle, 0 for a flat one, negative if inverted).
+/// [`crate::triangulate::fatness`] of triangle `t` in `p`.
 fn fatness(p: &[Point], t: [usize; 3]) -> f64 {
-    let (a, b, c) = (p[t[0]], p[t[1]], p[t[2]]);
-    let longest = (b - a).hypot2().max((c - b).hypot2()).max((a - c).hypot2());
-    if longest <= 0.0 {
-        return 0.0;
-    }
-    (b - a).cross(c - a) / longest
+    crate::triangulate::fatness(t.map(|k| p[k]))
 }
 
 /// Whether the chord from vertex `i` to vertex `j` of the simple polygon `p` runs inside it:

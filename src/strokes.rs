@@ -29,7 +29,7 @@ use crate::outline::Outline;
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
 use crate::template_build::{is_simple, stays_simple};
-use crate::triangulate::Banded;
+use crate::triangulate::{fatness, Banded};
 use kurbo::{Affine, Point, Vec2};
 
 /// Outline sample spacing for cutting and snapping.
@@ -979,7 +979,7 @@ fn fill_gaps(
             // slivers: the morph's mesh is built on them.
             let upright = |t: &[u16; 3]| {
                 let at = |k: u16| if k as usize == v { q } else { out[k as usize] };
-                fatness(&[at(t[0]), at(t[1]), at(t[2])]) >= FILL_MIN_FATNESS
+                fatness([at(t[0]), at(t[1]), at(t[2])]) >= FILL_MIN_FATNESS
             };
             if t + 1.0 > FILL_REACH || !around[v].iter().all(upright) || !stays_simple(&out, v, q) {
                 continue;
@@ -993,15 +993,6 @@ fn fill_gaps(
         }
     }
     changed
-}
-
-/// A triangle's fatness: 2·area / longest edge², negative if it is inverted.
-fn fatness(tri: &[Point; 3]) -> f64 {
-    let longest = (tri[1] - tri[0])
-        .hypot2()
-        .max((tri[2] - tri[1]).hypot2())
-        .max((tri[0] - tri[2]).hypot2());
-    2.0 * signed_area(tri) / longest.max(1e-12)
 }
 
 /// A stroke grown into a gap may be kept: it is counter-clockwise and has no more than
@@ -1061,7 +1052,7 @@ fn stretch_ends(
 ) -> bool {
     let no_thinner = |before: &[Point], after: &[Point], t: &[u16; 3]| {
         let (b, a) = (t.map(|k| before[k as usize]), t.map(|k| after[k as usize]));
-        fatness(&a) >= FILL_MIN_FATNESS || fatness(&a) >= fatness(&b) - 1e-9
+        fatness(a) >= FILL_MIN_FATNESS || fatness(a) >= fatness(b) - 1e-9
     };
     // The stretched stroke `after` has little outside the glyph, and gains more of the glyph
     // than of its outside, against `before`.
@@ -2789,12 +2780,12 @@ mod tests {
         let thin = template.strokes[1]
             .triangles
             .iter()
-            .filter(|t| fatness(&t.map(|k| end[k as usize])) < FILL_MIN_FATNESS)
+            .filter(|t| fatness(t.map(|k| end[k as usize])) < FILL_MIN_FATNESS)
             .count();
         let thin_before = template.strokes[1]
             .triangles
             .iter()
-            .filter(|t| fatness(&t.map(|k| short[k as usize])) < FILL_MIN_FATNESS)
+            .filter(|t| fatness(t.map(|k| short[k as usize])) < FILL_MIN_FATNESS)
             .count();
         assert!(
             thin <= thin_before,

@@ -191,6 +191,16 @@ pub fn triangle_area(a: Point, b: Point, c: Point) -> f64 {
     0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y))
 }
 
+/// Shape quality of a triangle: twice its signed area over its longest edge squared (√3/2 for
+/// an equilateral triangle, 0 for a flat or degenerate one, negative if inverted).
+pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
+    let longest = (b - a).hypot2().max((c - b).hypot2()).max((a - c).hypot2());
+    if longest <= 0.0 {
+        return 0.0;
+    }
+    2.0 * triangle_area(a, b, c) / longest
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
