@@ -15,7 +15,30 @@ pub type Polygon = Vec<Point>;
 
 /// Flattens a path into closed polygons within `tolerance` (kurbo's flattening), dropping
 /// repeated closing points and contours with fewer than three distinct points.
+///
+/// kurbo 0.13's flattening can emit NaN points for a nearly straight cubic at a fine tolerance
+/// (FandolFang has two such curves at 0.01 units), and a NaN would make every later measure
+/// fail. A path where that happens is flattened again with its curves cut evenly instead
+/// ([`flatten_evenly`]); every other path is kurbo's, point for point.
 pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
+    let mut finite = true;
+    let polys = polygons_of(|sink| {
+        kurbo::flatten(path.iter(), tolerance, |el| {
+            if let PathEl::MoveTo(p) | PathEl::LineTo(p) = el {
+                finite &= p.is_finite();
+            }
+            sink(el)
+        })
+    });
+    if finite {
+        polys
+    } else {
+        polygons_of(|sink| flatten_evenly(path, tolerance, sink))
+    }
+}
+
+/// Closed polygons from a stream of move, line and close elements (see [`flatten`]).
+fn polygons_of(emit: impl FnOnce(&mut dyn FnMut(PathEl))) -> Vec<Polygon> {
     let mut out = Vec::new();
     let mut cur: Polygon = Vec::new();
     let finish = |cur: &mut Polygon, out: &mut Vec<Polygon>| {
@@ -29,7 +52,7 @@ pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
             cur.clear();
         }
     };
-    kurbo::flatten(path.iter(), tolerance, |el| match el {
+    emit(&mut |el| match el {
         PathEl::MoveTo(p) => {
             finish(&mut cur, &mut out);
             cur.push(p);
@@ -40,6 +63,39 @@ pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     });
     finish(&mut cur, &mut out);
     out
+}
+
+/// Flattening by even steps in each curve's parameter, as many as keep every chord within
+/// `tolerance` of its curve: a chord of step h strays at most h²·max|B″|/8 from the curve, and
+/// |B″| is at most 2·|p0 − 2p1 + p2| on a quadratic, 6·max(|p0 − 2p1 + p2|, |p1 − 2p2 + p3|)
+/// on a cubic. Plain arithmetic on finite control points, so its points are finite; more of
+/// them than kurbo's adaptive flattening needs.
+fn flatten_evenly(path: &BezPath, tolerance: f64, sink: &mut dyn FnMut(PathEl)) {
+    use kurbo::ParamCurve;
+    let steps = |bound: f64| ((bound / (8.0 * tolerance)).sqrt().ceil() as usize).clamp(1, 10_000);
+    let bend =
+        |a: Point, b: Point, c: Point| (a.to_vec2() - b.to_vec2() * 2.0 + c.to_vec2()).hypot();
+    let mut last = Point::ZERO;
+    for &el in path.elements() {
+        match el {
+            PathEl::MoveTo(_) | PathEl::LineTo(_) | PathEl::ClosePath => sink(el),
+            PathEl::QuadTo(p1, p2) => {
+                let q = kurbo::QuadBez::new(last, p1, p2);
+                let n = steps(2.0 * bend(last, p1, p2));
+                (1..n).for_each(|k| sink(PathEl::LineTo(q.eval(k as f64 / n as f64))));
+                sink(PathEl::LineTo(p2));
+            }
+            PathEl::CurveTo(p1, p2, p3) => {
+                let c = kurbo::CubicBez::new(last, p1, p2, p3);
+                let n = steps(6.0 * bend(last, p1, p2).max(bend(p1, p2, p3)));
+                (1..n).for_each(|k| sink(PathEl::LineTo(c.eval(k as f64 / n as f64))));
+                sink(PathEl::LineTo(p3));
+            }
+        }
+        if let Some(p) = el.end_point() {
+            last = p;
+        }
+    }
 }
 
 fn arc_lengths(line: &[Point]) -> Vec<f64> {
@@ -640,6 +696,37 @@ mod tests {
         assert!((filled_area(&ring) - 12.0).abs() < 1e-9);
         let full = vec![rect(0.0, 0.0, 4.0, 4.0)];
         assert!((iou(&ring, &full) - 12.0 / 16.0).abs() < 1e-9);
+    }
+
+    /// A nearly straight cubic from FandolFang, which kurbo 0.13 flattens at 0.01 units with
+    /// NaN points: flattened evenly instead, every point is finite and on the curve (within
+    /// the tolerance), and the shape's area is the one a coarser flattening finds.
+    #[test]
+    fn a_curve_kurbo_flattens_to_nan_is_flattened_evenly() {
+        use kurbo::ParamCurveNearest;
+        let c = kurbo::CubicBez::new((131.0, -3.0), (134.0, 2.0), (136.0, 7.0), (139.0, 12.0));
+        let mut p = BezPath::new();
+        p.move_to(c.p0);
+        p.curve_to(c.p1, c.p2, c.p3);
+        p.line_to((100.0, 12.0));
+        p.close_path();
+        let mut kurbo_nan = false;
+        kurbo::flatten(p.iter(), 0.01, |el| {
+            if let PathEl::LineTo(q) = el {
+                kurbo_nan |= !q.is_finite();
+            }
+        });
+        let polys = flatten(&p, 0.01);
+        assert_eq!(polys.len(), 1);
+        assert!(polys[0].len() > 3, "the curve is cut into chords");
+        for q in &polys[0] {
+            assert!(q.is_finite(), "{q:?} (kurbo's own points had NaN: {kurbo_nan})");
+            let on_curve = c.nearest(*q, 1e-9).distance_sq.sqrt() <= 0.01;
+            let on_line = (q.y - 12.0).abs() < 1e-9 || (*q - c.p0).hypot() < 1e-9;
+            assert!(on_curve || on_line, "{q:?} is off the outline");
+        }
+        let coarse = flatten(&p, 0.25);
+        assert!((filled_area(&polys) - filled_area(&coarse)).abs() < 0.5);
     }
 
     #[test]
