@@ -720,7 +720,10 @@ mod tests {
         assert_eq!(polys.len(), 1);
         assert!(polys[0].len() > 3, "the curve is cut into chords");
         for q in &polys[0] {
-            assert!(q.is_finite(), "{q:?} (kurbo's own points had NaN: {kurbo_nan})");
+            assert!(
+                q.is_finite(),
+                "{q:?} (kurbo's own points had NaN: {kurbo_nan})"
+            );
             let on_curve = c.nearest(*q, 1e-9).distance_sq.sqrt() <= 0.01;
             let on_line = (q.y - 12.0).abs() < 1e-9 || (*q - c.p0).hypot() < 1e-9;
             assert!(on_curve || on_line, "{q:?} is off the outline");

@@ -391,6 +391,48 @@ fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3
     ear_clip_both(a, b, sa < 0.0).ok_or(own)
 }
 
+/// A candidate ear of [`ear_clip_both`] in one shape, and the test of whether a vertex lies
+/// in it: on the left of (or on) each of its sides.
+struct Ear {
+    corners: [Point; 3],
+    /// The corners' bounding box, (x0, y0, x1, y1), for an ear that is not flat
+    /// ([`Orientation::Positive`]): no vertex outside the box is in it, and most vertices of
+    /// a ring are outside. `None` for a flat ear: its side tests are zero, give or take
+    /// rounding, along the whole line through it and not only between its corners, so a
+    /// vertex farther along a straight side blocks it. That is kept, because letting flat
+    /// ears be cut more often (bounding them by the box too) made more glyphs fold over:
+    /// SungtiL → FandolHei 62 → 75 of 7445.
+    bounds: Option<(f64, f64, f64, f64)>,
+}
+
+impl Ear {
+    fn new(corners: [Point; 3]) -> Ear {
+        let [x, y, z] = corners;
+        let positive = orientation(&corners, &[0, 1, 2]) == Orientation::Positive;
+        let bounds = positive.then(|| {
+            (
+                x.x.min(y.x).min(z.x),
+                x.y.min(y.y).min(z.y),
+                x.x.max(y.x).max(z.x),
+                x.y.max(y.y).max(z.y),
+            )
+        });
+        Ear { corners, bounds }
+    }
+
+    fn holds(&self, q: Point) -> bool {
+        if let Some((x0, y0, x1, y1)) = self.bounds {
+            if q.x < x0 || q.x > x1 || q.y < y0 || q.y > y1 {
+                return false;
+            }
+        }
+        let [x, y, z] = self.corners;
+        triangle_area(x, y, q) >= 0.0
+            && triangle_area(y, z, q) >= 0.0
+            && triangle_area(z, x, q) >= 0.0
+    }
+}
+
 /// Ear clipping of two polygons at once: an ear is cut only where it is convex and contains
 /// no other remaining vertex in both. `reversed` walks clockwise polygons backwards.
 fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3]>> {
@@ -400,12 +442,7 @@ fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3
         ring.reverse();
     }
     let mut tris = Vec::with_capacity(n - 2);
-    let inside = |p: &[Point], t: [u32; 3], q: Point| {
-        let (x, y, z) = (p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]);
-        triangle_area(x, y, q) >= 0.0
-            && triangle_area(y, z, q) >= 0.0
-            && triangle_area(z, x, q) >= 0.0
-    };
+    let ear = |p: &[Point], t: [u32; 3]| Ear::new(t.map(|k| p[k as usize]));
     let mut start = 0;
     while ring.len() > 3 {
         let m = ring.len();
@@ -416,9 +453,10 @@ fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3
             if !valid_in(a, b, &t) {
                 continue;
             }
-            let blocked = ring.iter().any(|&v| {
-                !t.contains(&v) && (inside(a, t, a[v as usize]) || inside(b, t, b[v as usize]))
-            });
+            let (ea, eb) = (ear(a, t), ear(b, t));
+            let blocked = ring
+                .iter()
+                .any(|&v| !t.contains(&v) && (ea.holds(a[v as usize]) || eb.holds(b[v as usize])));
             if !blocked {
                 cut = Some((i, t));
                 break;
@@ -515,6 +553,23 @@ mod tests {
         let rev = fattest_triangulation(&[&rb, &rs], true).unwrap();
         assert!(all_valid(&rb, &rs, &rev));
         assert!((thinnest(&rev, &rs) - thinnest(&tris, &straight)).abs() < 1e-12);
+    }
+
+    /// An ear's bounding box only answers sooner: on random triangles and points (many of
+    /// them on the corners' lines), `holds` is the plain three-sided test, flat ears included.
+    #[test]
+    fn an_ears_box_changes_no_answer() {
+        let mut next = crate::geometry::numbers(11);
+        let mut grid = || (next() % 9) as f64;
+        for _ in 0..20000 {
+            let corners = [(); 3].map(|_| Point::new(grid(), grid()));
+            let q = Point::new(grid(), grid());
+            let [x, y, z] = corners;
+            let plain = triangle_area(x, y, q) >= 0.0
+                && triangle_area(y, z, q) >= 0.0
+                && triangle_area(z, x, q) >= 0.0;
+            assert_eq!(Ear::new(corners).holds(q), plain, "{corners:?} {q:?}");
+        }
     }
 
     fn all_valid(a: &[Point], b: &[Point], tris: &[[u32; 3]]) -> bool {
