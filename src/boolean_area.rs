@@ -158,22 +158,36 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     let mut crossings: Vec<(u32, f64, Point, Set, i32, u32)> = Vec::new();
     // The edges of each set whose x-range reaches the sweep, with that range's end and their
     // y-range, kept beside the index so that most pairs are rejected without reading the edge.
-    let mut active: [Vec<(f64, f64, f64, u32)>; 2] = [Vec::new(), Vec::new()];
-    for &v in &order {
+    // They are filed in horizontal bands, each edge in every band its y-range meets, so that an
+    // edge is tested only against those near it in y; a pair is taken up in the first band
+    // both meet, and the pairs of one edge in the order the edges entered the sweep, so that
+    // the crossings (and the nodes they are numbered by) come in the order one list would give.
+    let bands = Bands::new(order.iter().map(|&v| &edges[v as u32 as usize]));
+    let mut active: [Vec<Vec<Active>>; 2] =
+        [vec![Vec::new(); bands.count], vec![Vec::new(); bands.count]];
+    let mut near: Vec<(u32, u32)> = Vec::new();
+    for (rank, &v) in order.iter().enumerate() {
         let i = v as u32;
         let ei = &edges[i as usize];
         let x = min_x(ei);
         let (y0, y1) = (ei.a.y.min(ei.b.y), ei.a.y.max(ei.b.y));
+        let (lo, hi) = (bands.of(y0), bands.of(y1));
         for set in [Set::A, Set::B] {
             if set == Set::B && ei.set == Set::B {
                 continue;
             }
-            let list = &mut active[set as usize];
-            list.retain(|&(end, ..)| end >= x);
-            for &(_, jy0, jy1, j) in list.iter() {
-                if jy1 < y0 || jy0 > y1 {
-                    continue;
+            near.clear();
+            for (b, list) in active[set as usize][lo..=hi].iter_mut().enumerate() {
+                list.retain(|a| a.end >= x);
+                for a in list.iter() {
+                    if a.y1 < y0 || a.y0 > y1 || a.lo.max(lo) != lo + b {
+                        continue;
+                    }
+                    near.push((a.rank, a.edge));
                 }
+            }
+            near.sort_unstable();
+            for &(_, j) in &near {
                 let ej = &edges[j as usize];
                 let (o1, o2) = (orient(ei.a, ei.b, ej.a), orient(ei.a, ei.b, ej.b));
                 if (o1 > 0.0) == (o2 > 0.0) {
@@ -198,7 +212,17 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
                 crossings.push((j, tj, p, ei.set, if o3 > 0.0 { 1 } else { -1 }, node));
             }
         }
-        active[ei.set as usize].push((max_x(ei), y0, y1, i));
+        let entry = Active {
+            end: max_x(ei),
+            y0,
+            y1,
+            lo,
+            rank: rank as u32,
+            edge: i,
+        };
+        for list in &mut active[ei.set as usize][lo..=hi] {
+            list.push(entry);
+        }
     }
     crossings.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
     // Each edge's crossings, as a range of `crossings`.
@@ -289,6 +313,51 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         inter,
         gaps,
     })
+}
+
+/// An edge in the sweep of [`measure`]: where its x-range ends, its y-range, the first band it
+/// is filed in, when it entered the sweep, and its index.
+#[derive(Clone, Copy)]
+struct Active {
+    end: f64,
+    y0: f64,
+    y1: f64,
+    lo: usize,
+    rank: u32,
+    edge: u32,
+}
+
+/// Equal horizontal bands over the y-range of a set of edges, about one for every 32 edges
+/// (at most 64).
+struct Bands {
+    y0: f64,
+    scale: f64,
+    count: usize,
+}
+
+impl Bands {
+    fn new<'a>(edges: impl Iterator<Item = &'a Edge>) -> Bands {
+        let (mut y0, mut y1, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0usize);
+        for e in edges {
+            y0 = y0.min(e.a.y.min(e.b.y));
+            y1 = y1.max(e.a.y.max(e.b.y));
+            n += 1;
+        }
+        let count = (n / 32).clamp(1, 64);
+        let span = y1 - y0;
+        let scale = if span > 0.0 { count as f64 / span } else { 0.0 };
+        Bands { y0, scale, count }
+    }
+
+    /// The band holding height `y` (the first or last for heights beyond the range).
+    fn of(&self, y: f64) -> usize {
+        let b = (y - self.y0) * self.scale;
+        if b > 0.0 {
+            (b as usize).min(self.count - 1)
+        } else {
+            0
+        }
+    }
 }
 
 /// The gaps' contours from their boundary pieces (each directed with the gap on its left, and
