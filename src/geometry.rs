@@ -75,10 +75,19 @@ fn flatten_evenly(path: &BezPath, tolerance: f64, sink: &mut dyn FnMut(PathEl)) 
     let steps = |bound: f64| ((bound / (8.0 * tolerance)).sqrt().ceil() as usize).clamp(1, 10_000);
     let bend =
         |a: Point, b: Point, c: Point| (a.to_vec2() - b.to_vec2() * 2.0 + c.to_vec2()).hypot();
-    let mut last = Point::ZERO;
+    // The current point, and where its subpath started (where a close returns to).
+    let (mut last, mut start) = (Point::ZERO, Point::ZERO);
     for &el in path.elements() {
         match el {
-            PathEl::MoveTo(_) | PathEl::LineTo(_) | PathEl::ClosePath => sink(el),
+            PathEl::MoveTo(p) => {
+                start = p;
+                sink(el)
+            }
+            PathEl::LineTo(_) => sink(el),
+            PathEl::ClosePath => {
+                last = start;
+                sink(el)
+            }
             PathEl::QuadTo(p1, p2) => {
                 let q = kurbo::QuadBez::new(last, p1, p2);
                 let n = steps(2.0 * bend(last, p1, p2));
