@@ -2202,9 +2202,14 @@ fn register_and_fit(
         edges.nearest_per_stroke(p, radius, &mut nearest);
         let mut best: Option<(f64, u16)> = None;
         for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
-            let d = d2.sqrt();
+            // A stroke with no edge within the radius has a zero normal: it fails here,
+            // before its distance is taken.
             let agree = nrm.dot(n2);
-            if agree < 0.3 || d > SNAP_DISTANCE {
+            if agree < 0.3 {
+                continue;
+            }
+            let d = d2.sqrt();
+            if d > SNAP_DISTANCE {
                 continue;
             }
             let cost = d + 10.0 * (1.0 - agree);
