@@ -1497,6 +1497,16 @@ impl SampleGrid {
         }
         let cx = floor_i64((p.x - self.origin.x) / self.cell);
         let cy = floor_i64((p.y - self.origin.y) / self.cell);
+        // How far `p` is from the nearest side of its own cell: every sample outside the
+        // rings read so far, up to ring r, is at least r·cell + this far.
+        let inset = {
+            let (x0, y0) = (
+                self.origin.x + cx as f64 * self.cell,
+                self.origin.y + cy as f64 * self.cell,
+            );
+            let (dx, dy) = (p.x - x0, p.y - y0);
+            dx.min(self.cell - dx).min(dy).min(self.cell - dy).max(0.0)
+        };
         let mut best: Option<(f64, Point)> = None;
         for r in 0..(self.cols.max(self.rows) as i64 + 2) {
             for gy in cy - r..=cy + r {
@@ -1517,7 +1527,7 @@ impl SampleGrid {
                 }
             }
             if let Some((d, _)) = best {
-                if d.sqrt() <= r as f64 * self.cell {
+                if d.sqrt() <= r as f64 * self.cell + inset {
                     break;
                 }
             }
