@@ -2564,6 +2564,31 @@ mod tests {
         }
     }
 
+    /// The sample grid's nearest sample is the nearest of all the samples, for points inside
+    /// the outline, beside it, in its cells' corners and far outside it.
+    #[test]
+    fn the_grids_nearest_sample_is_the_nearest_of_all() {
+        let glyph = glyph_of(&[
+            square(100.0, 100.0, 400.0, 160.0),
+            square(220.0, 40.0, 280.0, 520.0),
+            square(500.0, 300.0, 530.0, 330.0),
+        ]);
+        let samples = Samples::new(&glyph);
+        let grid = SampleGrid::new(&samples, 16.0);
+        let mut next = crate::geometry::numbers(5);
+        for _ in 0..3000 {
+            let mut coord = || (next() % 8000) as f64 / 10.0 - 100.0;
+            let p = Point::new(coord(), coord());
+            let brute = samples
+                .pts
+                .iter()
+                .map(|q| (*q - p).hypot2())
+                .fold(f64::INFINITY, f64::min);
+            let found = grid.nearest(&samples, p).expect("a sample");
+            assert_eq!((found - p).hypot2(), brute, "{p:?}");
+        }
+    }
+
     /// A glyph drawn as these parts: its contours are their union, as Outline makes them.
     fn glyph_of(parts: &[Polygon]) -> Outline {
         Outline {
