@@ -1316,7 +1316,7 @@ pub fn check_t(t: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::Argument(format!(
-            "t = {t} is outside 0..1; zimorph interpolates between the two fonts and does not extrapolate"
+            "t must be a number from 0 to 1, not {t}; zimorph interpolates between the two fonts and does not extrapolate"
         )))
     }
 }

@@ -264,7 +264,7 @@ fn t_outside_0_to_1_and_bad_fonts_are_refused_and_nothing_is_written() {
         );
         assert!(!run.status.success(), "t={t} accepted");
         let err = String::from_utf8_lossy(&run.stderr);
-        assert!(err.contains("outside 0..1"), "t={t}: {err}");
+        assert!(err.contains("from 0 to 1"), "t={t}: {err}");
         assert!(
             !out.exists() && !report.exists(),
             "t={t}: something was written"
