@@ -407,16 +407,8 @@ struct Ear {
 
 impl Ear {
     fn new(corners: [Point; 3]) -> Ear {
-        let [x, y, z] = corners;
         let positive = orientation(&corners, &[0, 1, 2]) == Orientation::Positive;
-        let bounds = positive.then(|| {
-            (
-                x.x.min(y.x).min(z.x),
-                x.y.min(y.y).min(z.y),
-                x.x.max(y.x).max(z.x),
-                x.y.max(y.y).max(z.y),
-            )
-        });
+        let bounds = positive.then(|| crate::geometry::bbox(&corners));
         Ear { corners, bounds }
     }
 
@@ -426,11 +418,13 @@ impl Ear {
                 return false;
             }
         }
-        let [x, y, z] = self.corners;
-        triangle_area(x, y, q) >= 0.0
-            && triangle_area(y, z, q) >= 0.0
-            && triangle_area(z, x, q) >= 0.0
+        left_of_every_side(self.corners, q)
     }
+}
+
+/// Whether `q` is on the left of (or on) each side of the triangle `corners`, taken in order.
+fn left_of_every_side([x, y, z]: [Point; 3], q: Point) -> bool {
+    triangle_area(x, y, q) >= 0.0 && triangle_area(y, z, q) >= 0.0 && triangle_area(z, x, q) >= 0.0
 }
 
 /// Ear clipping of two polygons at once: an ear is cut only where it is convex and contains
@@ -564,10 +558,7 @@ mod tests {
         for _ in 0..20000 {
             let corners = [(); 3].map(|_| Point::new(grid(), grid()));
             let q = Point::new(grid(), grid());
-            let [x, y, z] = corners;
-            let plain = triangle_area(x, y, q) >= 0.0
-                && triangle_area(y, z, q) >= 0.0
-                && triangle_area(z, x, q) >= 0.0;
+            let plain = left_of_every_side(corners, q);
             assert_eq!(Ear::new(corners).holds(q), plain, "{corners:?} {q:?}");
         }
     }

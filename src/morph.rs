@@ -670,8 +670,7 @@ impl<'a> Morph<'a> {
         }
     }
 
-    /// The prepared glyph's outline at `t`, in output units.
-    /// The glyph's outline at `t` in output units, and the accuracy it was fitted within
+    /// The prepared glyph's outline at `t` in output units, and the accuracy it was fitted within
     /// (none for a fallback's endpoint outline).
     fn outline_at(&self, p: &Prepared, t: f64) -> (BezPath, Option<f64>) {
         let to_out = self.to_out(t);
