@@ -11,6 +11,21 @@ use zimorph::charset::Charset;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// mimalloc's `mi_option_purge_delay` (the position in `mi_option_e` of its `mimalloc.h`, the
+/// same in versions 2 and 3), which the Rust binding gives no name.
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Tells mimalloc never to hand freed memory back to the system. Each glyph frees what it
+/// allocated a few milliseconds later, and the next glyph's pages, handed back meanwhile, cost a
+/// page fault and a zeroing each when touched again: decomposing all of AR PL KaitiM GB took
+/// 0.35–0.50 s of system time, 0.05–0.07 s without, for about 30 MB more resident memory.
+fn keep_freed_memory() {
+    // SAFETY: sets one of mimalloc's options, by its documented number, to a documented value
+    // (-1, never purge); mimalloc reads its options at any time and allows this before or after
+    // its first allocation.
+    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) };
+}
+
 /// Make new Chinese fonts by morphing between two existing ones.
 #[derive(Parser)]
 #[command(name = "zimorph", version, about)]
@@ -637,6 +652,7 @@ fn run(cli: Cli) -> zimorph::Result<Outcome> {
 /// Exit codes: 0 done; 3 written, with fallback glyphs (listed in the report); 2 failed,
 /// nothing written (clap's usage errors are 2 as well).
 fn main() -> ExitCode {
+    keep_freed_memory();
     match run(Cli::parse()) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::WithFallbacks) => ExitCode::from(3),
