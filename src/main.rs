@@ -11,14 +11,16 @@ use zimorph::charset::Charset;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-/// mimalloc's `mi_option_purge_delay` (the position in `mi_option_e` of its `mimalloc.h`, the
-/// same in versions 2 and 3), which the Rust binding gives no name.
+/// mimalloc's `mi_option_purge_delay`: its position in `mi_option_e` in the `mimalloc.h` of
+/// libmimalloc-sys 0.1.49 (the same in its mimalloc 2 and 3), which the Rust binding gives no
+/// name; Cargo.toml pins that version.
 const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
 
 /// Tells mimalloc never to hand freed memory back to the system. Each glyph frees what it
 /// allocated a few milliseconds later, and the next glyph's pages, handed back meanwhile, cost a
-/// page fault and a zeroing each when touched again: decomposing all of AR PL KaitiM GB took
-/// 0.35–0.50 s of system time, 0.05–0.07 s without, for about 30 MB more resident memory.
+/// page fault and a zeroing each when touched again. Decomposing all 6763 hanzi of one font
+/// took 0.35–0.78 s of system time, 0.08–0.13 s without (about 1 % of the CPU time), for
+/// 5–30 MB more peak memory.
 fn keep_freed_memory() {
     // SAFETY: sets one of mimalloc's options, by its documented number, to a documented value
     // (-1, never purge); mimalloc reads its options at any time and allows this before or after
