@@ -6,7 +6,7 @@
 //! [`decompose`]) → mesh ([`mesh`]; [`generic`] for glyphs without strokes) → interpolation
 //! ([`arap`]) → outline fit ([`fit`]) → font ([`output`]). [`morph`] runs them for a font pair.
 //! The stroke templates are [`template`] (built by [`template_build`]); shared geometry lives in
-//! [`geometry`], [`boolean_area`] (areas and gaps without an overlay) and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
+//! [`geometry`], [`simple`] (whether polygons are simple), [`boolean_area`] (areas and gaps without an overlay) and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
 //! [`convert`] and [`compare`]; [`variable`] writes a variable font with a morph axis; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
 #![warn(missing_docs)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
@@ -32,6 +32,7 @@ pub mod outline;
 pub mod output;
 pub mod placement;
 pub mod preview;
+pub mod simple;
 pub mod skeleton;
 pub mod strokes;
 pub mod synthetic;

@@ -278,7 +278,7 @@ fn chord_inside(p: &[Point], i: usize, j: usize) -> bool {
         if e == i || e == j || f == i || f == j {
             continue;
         }
-        if crate::template_build::segments_meet(a, b, p[e], p[f]) {
+        if crate::simple::segments_meet(a, b, p[e], p[f]) {
             return false;
         }
     }

@@ -31,9 +31,9 @@ use crate::cpd::{self, Affine2, CpdParams, CpdStats};
 use crate::geometry::resample_closed;
 use crate::geometry::{cover, signed_area, Polygon};
 use crate::outline::Outline;
+use crate::simple::{is_simple, stays_simple};
 use crate::skeleton::{skeleton, Skeleton};
 use crate::template::Template;
-use crate::template_build::{is_simple, stays_simple};
 use crate::triangulate::{fatness, Banded};
 use kurbo::{Affine, Point, Vec2};
 

@@ -6,8 +6,8 @@ use common::*;
 use kurbo::Point;
 use zimorph::geometry::{iou, signed_area, Polygon};
 use zimorph::input::Font;
+use zimorph::simple::is_simple;
 use zimorph::template::Templates;
-use zimorph::template_build::is_simple;
 use zimorph::triangulate::triangle_area;
 
 #[test]

@@ -1,0 +1,196 @@
+//! Whether polygons are simple: no two edges that are not neighbours touch or cross. The
+//! stroke fit asks it of every candidate stroke ([`is_simple`]) and of every single vertex it
+//! moves ([`stays_simple`]); the mesh asks it of single edge pairs ([`segments_meet`]).
+
+use kurbo::Point;
+
+/// Whether segments ab and cd touch or cross: [`segments_cross`] behind a bounding-box test
+/// that rejects most pairs of a polygon's edges at once.
+pub fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
+    !(a.x.max(b.x) < c.x.min(d.x)
+        || c.x.max(d.x) < a.x.min(b.x)
+        || a.y.max(b.y) < c.y.min(d.y)
+        || c.y.max(d.y) < a.y.min(b.y))
+        && segments_cross(a, b, c, d)
+}
+
+fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
+    let o = |p: Point, q: Point, r: Point| (q - p).cross(r - p);
+    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: Point, q: Point, r: Point| {
+        o(p, q, r) == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(c, d, a) || on(c, d, b) || on(a, b, c) || on(a, b, d)
+}
+
+/// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
+/// points. The edges are swept in order of their left ends, so only pairs whose x-ranges
+/// overlap are tested (about O(n log n) for a stroke, where testing every pair is O(n²)); of
+/// those, pairs whose y-ranges miss are rejected from the edges' stored extents, before their
+/// points are read. The answer does not depend on the order of edges with equal left ends.
+pub fn is_simple(poly: &[Point]) -> bool {
+    /// An edge's extent and its first vertex.
+    struct Extent {
+        x0: f64,
+        x1: f64,
+        y0: f64,
+        y1: f64,
+        i: usize,
+    }
+    let n = poly.len();
+    if n < 3 {
+        return false;
+    }
+    let edge = |i: usize| (poly[i], poly[if i + 1 == n { 0 } else { i + 1 }]);
+    let mut order: Vec<Extent> = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = edge(i);
+        if a == b {
+            return false;
+        }
+        order.push(Extent {
+            x0: a.x.min(b.x),
+            x1: a.x.max(b.x),
+            y0: a.y.min(b.y),
+            y1: a.y.max(b.y),
+            i,
+        });
+    }
+    // By left end, compared as integers (IEEE total order).
+    order.sort_unstable_by_key(|e| crate::geometry::total_key(e.x0));
+    for (k, e) in order.iter().enumerate() {
+        let (a, b) = edge(e.i);
+        for f in &order[k + 1..] {
+            if f.x0 > e.x1 {
+                break;
+            }
+            // The x-ranges overlap (f starts within e), so where the y-ranges do too this is
+            // the bounding-box test of `segments_meet` passed.
+            if f.y0 > e.y1 || f.y1 < e.y0 {
+                continue;
+            }
+            let (lo, hi) = (e.i.min(f.i), e.i.max(f.i));
+            if hi == lo + 1 || (lo == 0 && hi == n - 1) {
+                continue;
+            }
+            let (c, d) = edge(f.i);
+            if segments_cross(a, b, c, d) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// Whether the simple polygon `poly` stays simple with vertex `v` moved to `q`: only the two
+/// edges at `v` change, so only they are tested, against every edge they do not share a vertex
+/// with (O(n) where [`is_simple`] is O(n²)).
+pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
+    let n = poly.len();
+    let (prev, next) = (poly[(v + n - 1) % n], poly[(v + 1) % n]);
+    if poly.contains(&q) {
+        return false;
+    }
+    let crosses = |a: Point, b: Point, skip: [usize; 3]| {
+        (0..n)
+            .filter(|j| !skip.contains(j))
+            .any(|j| segments_meet(a, b, poly[j], poly[(j + 1) % n]))
+    };
+    // Edge j runs from vertex j to j + 1; the new edges are v − 1 → v and v → v + 1.
+    let (e1, e2) = ((v + n - 1) % n, v);
+    n == 3
+        || !(crosses(prev, q, [(v + n - 2) % n, e1, e2]) || crosses(q, next, [e1, e2, (v + 1) % n]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::numbers;
+
+    /// Runs `trial` (which returns whether its polygon was simple) `n` times and checks that
+    /// both outcomes came up often enough for the agreement tested to mean something.
+    fn both_outcomes(n: usize, mut trial: impl FnMut(usize) -> bool) {
+        let simple = (0..n).filter(|&k| trial(k)).count();
+        let crossing = n - simple;
+        assert!(
+            crossing > 100 && simple > 100,
+            "{crossing} crossing, {simple} simple"
+        );
+    }
+
+    /// For a simple polygon, the O(n) test of one moved vertex agrees with the full test.
+    #[test]
+    fn stays_simple_agrees_with_is_simple() {
+        let star: Vec<Point> = (0..12)
+            .map(|k| {
+                let a = k as f64 / 12.0 * std::f64::consts::TAU;
+                let r = if k % 2 == 0 { 100.0 } else { 40.0 };
+                Point::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        assert!(is_simple(&star));
+        let mut next = numbers(7);
+        let mut rand = || (next() as f64 / (1u64 << 31) as f64) * 240.0 - 120.0;
+        both_outcomes(2000, |k| {
+            let v = k % star.len();
+            let q = Point::new(rand(), rand());
+            let mut moved = star.clone();
+            moved[v] = q;
+            let full = is_simple(&moved);
+            assert_eq!(stays_simple(&star, v, q), full, "vertex {v} to {q:?}");
+            full
+        });
+    }
+
+    /// The sweep finds a crossing exactly where testing every pair of edges does, on polygons
+    /// with one or two vertices moved at random (touching and collinear cases included, since
+    /// the moves land on a coarse grid).
+    #[test]
+    fn the_sweep_agrees_with_testing_every_pair() {
+        let every_pair = |poly: &[Point]| {
+            let n = poly.len();
+            (0..n).all(|i| poly[i] != poly[(i + 1) % n])
+                && (0..n).all(|i| {
+                    (i + 2..n).all(|j| {
+                        (i == 0 && j == n - 1)
+                            || !segments_meet(
+                                poly[i],
+                                poly[(i + 1) % n],
+                                poly[j],
+                                poly[(j + 1) % n],
+                            )
+                    })
+                })
+        };
+        let ring: Vec<Point> = (0..16)
+            .map(|k| {
+                let a = k as f64 / 16.0 * std::f64::consts::TAU;
+                Point::new((100.0 * a.cos()).round(), (60.0 * a.sin()).round())
+            })
+            .collect();
+        let mut next = numbers(11);
+        let mut rand = || next() as usize;
+        both_outcomes(3000, |_| {
+            let mut poly = ring.clone();
+            for _ in 0..1 + rand() % 2 {
+                let v = rand() % poly.len();
+                poly[v] = Point::new(
+                    (rand() % 13) as f64 * 20.0 - 120.0,
+                    (rand() % 9) as f64 * 20.0 - 80.0,
+                );
+            }
+            let expected = every_pair(&poly);
+            assert_eq!(is_simple(&poly), expected, "{poly:?}");
+            expected
+        });
+    }
+}
