@@ -306,30 +306,22 @@ impl Edge {
     }
 }
 
-/// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
-/// within a radius" queries (the cutting step asks this for every outline sample).
-pub(super) struct EdgeGrid {
+/// A uniform grid over a box, each cell holding the items filed in it: the outline samples
+/// ([`SampleGrid`]) or the carried strokes' edges ([`EdgeGrid`]).
+struct Grid<T> {
     origin: Point,
     cell: f64,
     cols: usize,
     rows: usize,
-    /// Per cell: the edges whose bounding box meets the cell.
-    cells: Vec<Vec<Edge>>,
+    cells: Vec<Vec<T>>,
 }
 
-impl EdgeGrid {
-    pub(super) fn new(polys: &[Polygon], cell: f64) -> EdgeGrid {
-        let mut bounds = kurbo::Rect::new(
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        );
-        for q in polys.iter().flatten() {
-            bounds = bounds.union_pt(*q);
-        }
-        if !(bounds.x0.is_finite() && bounds.x1.is_finite()) {
-            return EdgeGrid {
+impl<T: Clone> Grid<T> {
+    /// Empty cells `cell` units wide over the box (x0, y0, x1, y1), at most `max` a side; no
+    /// cells at all if the box is not finite (nothing to file).
+    fn over((x0, y0, x1, y1): (f64, f64, f64, f64), cell: f64, max: usize) -> Grid<T> {
+        if !(x0.is_finite() && x1.is_finite()) {
+            return Grid {
                 origin: Point::ZERO,
                 cell,
                 cols: 0,
@@ -337,32 +329,22 @@ impl EdgeGrid {
                 cells: Vec::new(),
             };
         }
-        let cols = (((bounds.x1 - bounds.x0) / cell).floor() as usize + 1).min(1024);
-        let rows = (((bounds.y1 - bounds.y0) / cell).floor() as usize + 1).min(1024);
-        let mut grid = EdgeGrid {
-            origin: Point::new(bounds.x0, bounds.y0),
+        let cols = (((x1 - x0) / cell).floor() as usize + 1).min(max);
+        let rows = (((y1 - y0) / cell).floor() as usize + 1).min(max);
+        Grid {
+            origin: Point::new(x0, y0),
             cell,
             cols,
             rows,
             cells: vec![Vec::new(); cols * rows],
-        };
-        for (s, poly) in polys.iter().enumerate() {
-            let n = poly.len();
-            for i in 0..n {
-                let (a, b) = (poly[i], poly[(i + 1) % n]);
-                let edge = Edge::new(a, b, s as u16, i as u32);
-                let (cx0, cy0) = grid.cell_of(Point::new(a.x.min(b.x), a.y.min(b.y)));
-                let (cx1, cy1) = grid.cell_of(Point::new(a.x.max(b.x), a.y.max(b.y)));
-                for cy in cy0..=cy1 {
-                    for cx in cx0..=cx1 {
-                        grid.cells[cy * cols + cx].push(edge);
-                    }
-                }
-            }
         }
-        grid
     }
 
+    fn is_empty(&self) -> bool {
+        self.cols == 0
+    }
+
+    /// The cell holding `p`, clamped to the grid.
     fn cell_of(&self, p: Point) -> (usize, usize) {
         (
             cell_index(p.x, self.origin.x, self.cell, self.cols),
@@ -370,36 +352,80 @@ impl EdgeGrid {
         )
     }
 
+    /// Files `item` in every cell the box from `lo` to `hi` meets.
+    fn file(&mut self, lo: Point, hi: Point, item: T) {
+        let ((cx0, cy0), (cx1, cy1)) = (self.cell_of(lo), self.cell_of(hi));
+        for cy in cy0..=cy1 {
+            for cx in cx0..=cx1 {
+                self.cells[cy * self.cols + cx].push(item.clone());
+            }
+        }
+    }
+
+    /// Calls `f` with the items of every cell the box from `lo` to `hi` meets (an item filed
+    /// in several of them, once for each).
+    fn in_box(&self, lo: Point, hi: Point, mut f: impl FnMut(&T)) {
+        let ((cx0, cy0), (cx1, cy1)) = (self.cell_of(lo), self.cell_of(hi));
+        for cy in cy0..=cy1 {
+            for cx in cx0..=cx1 {
+                for item in &self.cells[cy * self.cols + cx] {
+                    f(item);
+                }
+            }
+        }
+    }
+}
+
+/// A uniform grid over the edges of several polygons, for "nearest edge of each polygon
+/// within a radius" queries (the cutting step asks this for every outline sample). A cell
+/// holds the edges whose bounding box meets it.
+pub(super) struct EdgeGrid(Grid<Edge>);
+
+impl EdgeGrid {
+    pub(super) fn new(polys: &[Polygon], cell: f64) -> EdgeGrid {
+        let mut grid = Grid::over(crate::geometry::bbox(polys.iter().flatten()), cell, 1024);
+        if !grid.is_empty() {
+            for (s, poly) in polys.iter().enumerate() {
+                let n = poly.len();
+                for i in 0..n {
+                    let (a, b) = (poly[i], poly[(i + 1) % n]);
+                    let (lo, hi) = (
+                        Point::new(a.x.min(b.x), a.y.min(b.y)),
+                        Point::new(a.x.max(b.x), a.y.max(b.y)),
+                    );
+                    grid.file(lo, hi, Edge::new(a, b, s as u16, i as u32));
+                }
+            }
+        }
+        EdgeGrid(grid)
+    }
+
     /// For every polygon, its nearest edge to `p` among those within `radius` (squared
     /// distance, edge index, outward normal), or infinity. Ties go to the lower edge index, so
     /// the answer is the one a full scan of each polygon would give.
     pub(super) fn nearest_per_stroke(&self, p: Point, radius: f64, out: &mut [(f64, u32, Vec2)]) {
         out.fill((f64::INFINITY, 0, Vec2::ZERO));
-        if self.cols == 0 {
+        let g = &self.0;
+        if g.is_empty() {
             return;
         }
         let lo = Point::new(p.x - radius, p.y - radius);
         let hi = Point::new(p.x + radius, p.y + radius);
-        if hi.x < self.origin.x
-            || hi.y < self.origin.y
-            || lo.x > self.origin.x + self.cols as f64 * self.cell
-            || lo.y > self.origin.y + self.rows as f64 * self.cell
+        // A box beside the grid would read the cells on its border, whose edges are farther.
+        if hi.x < g.origin.x
+            || hi.y < g.origin.y
+            || lo.x > g.origin.x + g.cols as f64 * g.cell
+            || lo.y > g.origin.y + g.rows as f64 * g.cell
         {
             return;
         }
-        let (cx0, cy0) = self.cell_of(lo);
-        let (cx1, cy1) = self.cell_of(hi);
-        for cy in cy0..=cy1 {
-            for cx in cx0..=cx1 {
-                for e in &self.cells[cy * self.cols + cx] {
-                    let d = e.distance2(p);
-                    let best = &mut out[e.poly as usize];
-                    if d < best.0 || (d == best.0 && e.index < best.1) {
-                        *best = (d, e.index, e.normal);
-                    }
-                }
+        g.in_box(lo, hi, |e| {
+            let d = e.distance2(p);
+            let best = &mut out[e.poly as usize];
+            if d < best.0 || (d == best.0 && e.index < best.1) {
+                *best = (d, e.index, e.normal);
             }
-        }
+        });
     }
 }
 
@@ -441,97 +467,58 @@ pub(super) fn floor_i64(v: f64) -> i64 {
 }
 
 /// A uniform grid over the outline samples for nearest-sample queries.
-pub(super) struct SampleGrid {
-    origin: Point,
-    cell: f64,
-    cols: usize,
-    rows: usize,
-    cells: Vec<Vec<u32>>,
-}
+pub(super) struct SampleGrid(Grid<u32>);
 
 impl SampleGrid {
     pub(super) fn new(samples: &Samples, cell: f64) -> SampleGrid {
-        let (x0, y0, x1, y1) = crate::geometry::bbox(&samples.pts);
-        if !x0.is_finite() {
-            return SampleGrid {
-                origin: Point::ZERO,
-                cell,
-                cols: 0,
-                rows: 0,
-                cells: Vec::new(),
-            };
+        let mut grid = Grid::over(crate::geometry::bbox(&samples.pts), cell, 4096);
+        if !grid.is_empty() {
+            for (i, &p) in samples.pts.iter().enumerate() {
+                grid.file(p, p, i as u32);
+            }
         }
-        let cols = (((x1 - x0) / cell).floor() as usize + 1).min(4096);
-        let rows = (((y1 - y0) / cell).floor() as usize + 1).min(4096);
-        let mut cells = vec![Vec::new(); cols * rows];
-        for (i, p) in samples.pts.iter().enumerate() {
-            let (cx, cy) = (
-                cell_index(p.x, x0, cell, cols),
-                cell_index(p.y, y0, cell, rows),
-            );
-            cells[cy * cols + cx].push(i as u32);
-        }
-        SampleGrid {
-            origin: Point::new(x0, y0),
-            cell,
-            cols,
-            rows,
-            cells,
-        }
+        SampleGrid(grid)
     }
 
     /// Calls `f` with every sample in the cells within `r` of `p` (a superset of the samples
     /// within `r`).
     pub(super) fn within(&self, p: Point, r: f64, mut f: impl FnMut(usize)) {
-        if self.cols == 0 {
+        if self.0.is_empty() {
             return;
         }
-        let (o, c) = (self.origin, self.cell);
-        let (cx0, cx1) = (
-            cell_index(p.x - r, o.x, c, self.cols),
-            cell_index(p.x + r, o.x, c, self.cols),
-        );
-        let (cy0, cy1) = (
-            cell_index(p.y - r, o.y, c, self.rows),
-            cell_index(p.y + r, o.y, c, self.rows),
-        );
-        for cy in cy0..=cy1 {
-            for cx in cx0..=cx1 {
-                for &i in &self.cells[cy * self.cols + cx] {
-                    f(i as usize);
-                }
-            }
-        }
+        let (lo, hi) = (Point::new(p.x - r, p.y - r), Point::new(p.x + r, p.y + r));
+        self.0.in_box(lo, hi, |&i| f(i as usize));
     }
 
     /// The nearest sample to `p`: rings of cells outwards until one more ring cannot improve it.
     pub(super) fn nearest(&self, samples: &Samples, p: Point) -> Option<Point> {
-        if self.cols == 0 {
+        let g = &self.0;
+        if g.is_empty() {
             return None;
         }
-        let cx = floor_i64((p.x - self.origin.x) / self.cell);
-        let cy = floor_i64((p.y - self.origin.y) / self.cell);
+        let cx = floor_i64((p.x - g.origin.x) / g.cell);
+        let cy = floor_i64((p.y - g.origin.y) / g.cell);
         // How far `p` is from the nearest side of its own cell: every sample outside the
         // rings read so far, up to ring r, is at least r·cell + this far.
         let inset = {
             let (x0, y0) = (
-                self.origin.x + cx as f64 * self.cell,
-                self.origin.y + cy as f64 * self.cell,
+                g.origin.x + cx as f64 * g.cell,
+                g.origin.y + cy as f64 * g.cell,
             );
             let (dx, dy) = (p.x - x0, p.y - y0);
-            dx.min(self.cell - dx).min(dy).min(self.cell - dy).max(0.0)
+            dx.min(g.cell - dx).min(dy).min(g.cell - dy).max(0.0)
         };
         let mut best: Option<(f64, Point)> = None;
-        for r in 0..(self.cols.max(self.rows) as i64 + 2) {
+        for r in 0..(g.cols.max(g.rows) as i64 + 2) {
             for gy in cy - r..=cy + r {
                 for gx in cx - r..=cx + r {
                     if (gx - cx).abs() != r && (gy - cy).abs() != r {
                         continue;
                     }
-                    if gx < 0 || gy < 0 || gx >= self.cols as i64 || gy >= self.rows as i64 {
+                    if gx < 0 || gy < 0 || gx >= g.cols as i64 || gy >= g.rows as i64 {
                         continue;
                     }
-                    for &i in &self.cells[gy as usize * self.cols + gx as usize] {
+                    for &i in &g.cells[gy as usize * g.cols + gx as usize] {
                         let q = samples.pts[i as usize];
                         let d = (q - p).hypot2();
                         if best.is_none_or(|(b, _)| d < b) {
@@ -541,7 +528,7 @@ impl SampleGrid {
                 }
             }
             if let Some((d, _)) = best {
-                if d.sqrt() <= r as f64 * self.cell + inset {
+                if d.sqrt() <= r as f64 * g.cell + inset {
                     break;
                 }
             }
