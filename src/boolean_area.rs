@@ -235,6 +235,11 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
 
     let origin = edges[0].a;
+    // Each ring's bounding box, so that a ray skips the rings it cannot cross.
+    let boxes: Vec<(f64, f64, f64, f64)> = rings
+        .iter()
+        .map(|r| crate::geometry::bbox(edges[r.clone()].iter().map(|e| &e.a)))
+        .collect();
     let (mut union_a, mut inter) = (0.0, 0.0);
     // The gaps' boundary pieces, directed with the gap on their left: (from, start node, end
     // node); a ring vertex is the node numbered by the edge it ends.
@@ -274,7 +279,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         let (_, e, m, at) = longest.expect("a ring has edges");
         // Right of B's own edges, w_B is 0 (B is a union), and its edges are not tested
         // against each other.
-        let right = winding_right_of(&edges, e, m, edges[e].set == Set::A);
+        let right = winding_right_of(&edges, &rings, &boxes, e, m, edges[e].set == Set::A);
         let start = [right[0] - at[0], right[1] - at[1]];
         let mut w = start;
         for (e, from, to, change, from_node, to_node) in pieces() {
@@ -416,7 +421,16 @@ fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
 /// Winding numbers of sets A and B just right of edge `e` at its point `m` (B's left at 0 unless
 /// `count_b`): a ray from `m` along the axis direction nearest to the edge's right normal,
 /// counting the edges it crosses (all but `e`), +1 for each crossing it from right to left.
-fn winding_right_of(edges: &[Edge], e: usize, m: Point, count_b: bool) -> [i32; 2] {
+/// A ring whose bounding box (`boxes`) the ray's line misses, or which lies wholly behind `m`,
+/// is skipped: each of its edges would be rejected by the same test.
+fn winding_right_of(
+    edges: &[Edge],
+    rings: &[std::ops::Range<usize>],
+    boxes: &[(f64, f64, f64, f64)],
+    e: usize,
+    m: Point,
+    count_b: bool,
+) -> [i32; 2] {
     let d = edges[e].b - edges[e].a;
     // The right normal is (d.y, −d.x); `axis` is the nearest of ±x, ±y.
     let (u, along_x) = if d.y.abs() >= d.x.abs() {
@@ -425,32 +439,44 @@ fn winding_right_of(edges: &[Edge], e: usize, m: Point, count_b: bool) -> [i32; 
         (kurbo::Vec2::new(0.0, -d.x.signum()), false)
     };
     let ahead = m + u;
+    let cm = if along_x { m.y } else { m.x };
+    let lm = if along_x { m.x * u.x } else { m.y * u.y };
     let mut w = [0i32; 2];
-    for (k, edge) in edges.iter().enumerate() {
-        if k == e || (!count_b && edge.set == Set::B) {
-            continue;
-        }
-        let (a, b) = (edge.a, edge.b);
-        // Cheap rejection: the edge must reach the ray's line and lie partly ahead of m.
-        let (ca, cb, la, lb, lm) = if along_x {
-            (a.y, b.y, a.x * u.x, b.x * u.x, m.x * u.x)
+    for (ring, &(x0, y0, x1, y1)) in rings.iter().zip(boxes) {
+        let (c0, c1, l0, l1) = if along_x {
+            (y0, y1, x0 * u.x, x1 * u.x)
         } else {
-            (a.x, b.x, a.y * u.y, b.y * u.y, m.y * u.y)
+            (x0, x1, y0 * u.y, y1 * u.y)
         };
-        let cm = if along_x { m.y } else { m.x };
-        if ca.max(cb) < cm || ca.min(cb) > cm || la.max(lb) < lm {
+        if c1 < cm || c0 > cm || l0.max(l1) < lm || (!count_b && edges[ring.start].set == Set::B) {
             continue;
         }
-        let (sa, sb) = (orient(m, ahead, a), orient(m, ahead, b));
-        if (sa > 0.0) == (sb > 0.0) {
-            continue;
-        }
-        // a → b crosses the ray's line from its right (sa ≤ 0) to its left, or back.
-        let right_to_left = sb > 0.0;
-        let o = orient(a, b, m);
-        let is_ahead = if right_to_left { o > 0.0 } else { o < 0.0 };
-        if is_ahead {
-            w[edge.set as usize] += if right_to_left { 1 } else { -1 };
+        for k in ring.clone() {
+            let edge = &edges[k];
+            if k == e {
+                continue;
+            }
+            let (a, b) = (edge.a, edge.b);
+            // Cheap rejection: the edge must reach the ray's line and lie partly ahead of m.
+            let (ca, cb, la, lb) = if along_x {
+                (a.y, b.y, a.x * u.x, b.x * u.x)
+            } else {
+                (a.x, b.x, a.y * u.y, b.y * u.y)
+            };
+            if ca.max(cb) < cm || ca.min(cb) > cm || la.max(lb) < lm {
+                continue;
+            }
+            let (sa, sb) = (orient(m, ahead, a), orient(m, ahead, b));
+            if (sa > 0.0) == (sb > 0.0) {
+                continue;
+            }
+            // a → b crosses the ray's line from its right (sa ≤ 0) to its left, or back.
+            let right_to_left = sb > 0.0;
+            let o = orient(a, b, m);
+            let is_ahead = if right_to_left { o > 0.0 } else { o < 0.0 };
+            if is_ahead {
+                w[edge.set as usize] += if right_to_left { 1 } else { -1 };
+            }
         }
     }
     w
