@@ -153,9 +153,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         .collect::<Vec<u128>>();
     // By left end, then index: one integer sort of the two packed (the index in the low bits).
     order.sort_unstable();
-    // (edge, parameter, point, set crossed, winding change, node): the node names the crossing
-    // point, the same for both edges, so that the gaps' contours can be linked up there.
-    let mut crossings: Vec<(u32, f64, Point, Set, i32, u32)> = Vec::new();
+    let mut crossings: Vec<Crossing> = Vec::new();
     // The edges of each set whose x-range reaches the sweep, with that range's end and their
     // y-range, kept beside the index so that most pairs are rejected without reading the edge.
     // They are filed in horizontal bands, each edge in every band its y-range meets, so that an
@@ -245,29 +243,12 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     // node); a ring vertex is the node numbered by the edge it ends.
     let mut gap_pieces: Vec<(Point, u32, u32)> = Vec::new();
     for ring in &rings {
-        // The ring's pieces in order, each with its edge, its ends, the winding change met at
-        // its end and its two nodes.
-        let pieces = || {
-            ring.clone().flat_map(|e| {
-                let edge = &edges[e];
-                let before = (if e == ring.start { ring.end - 1 } else { e - 1 }) as u32;
-                let ends = crossings[first[e]..first[e + 1]]
-                    .iter()
-                    .map(|c| (c.2, Some((c.3, c.4)), c.5))
-                    .chain(std::iter::once((edge.b, None, e as u32)));
-                let (mut from, mut from_node) = (edge.a, before);
-                ends.map(move |(to, change, to_node)| {
-                    let piece = (e, from, to, change, from_node, to_node);
-                    (from, from_node) = (to, to_node);
-                    piece
-                })
-            })
-        };
         // The windings are counted from the ring's longest piece, the one least affected by
         // how precisely the crossings are placed along it.
         let mut w = [0i32; 2];
         let mut longest: Option<(f64, usize, Point, [i32; 2])> = None;
-        for (e, from, to, change, ..) in pieces() {
+        each_piece(ring, &edges, &crossings, &first, |piece| {
+            let (e, from, to, change, ..) = piece;
             let len = (to - from).hypot2();
             if longest.is_none_or(|l| len > l.0) {
                 longest = Some((len, e, from.midpoint(to), w));
@@ -275,14 +256,15 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
             if let Some((set, d)) = change {
                 w[set as usize] += d;
             }
-        }
+        });
         let (_, e, m, at) = longest.expect("a ring has edges");
         // Right of B's own edges, w_B is 0 (B is a union), and its edges are not tested
         // against each other.
         let right = winding_right_of(&edges, &rings, &boxes, e, m, edges[e].set == Set::A);
         let start = [right[0] - at[0], right[1] - at[1]];
         let mut w = start;
-        for (e, from, to, change, from_node, to_node) in pieces() {
+        each_piece(ring, &edges, &crossings, &first, |piece| {
+            let (e, from, to, change, from_node, to_node) = piece;
             let left = match edges[e].set {
                 Set::A => [w[0] + 1, w[1]],
                 Set::B => [w[0], w[1] + 1],
@@ -303,7 +285,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
             if let Some((set, d)) = change {
                 w[set as usize] += d;
             }
-        }
+        });
         if w != start {
             return None;
         }
@@ -318,6 +300,36 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         inter,
         gaps,
     })
+}
+
+/// A crossing found by [`measure`]'s sweep, once for each of its two edges: (edge, parameter
+/// along it, point, set crossed, winding change, node); the node names the crossing point, the
+/// same for both edges, so that the gaps' contours can be linked up there.
+type Crossing = (u32, f64, Point, Set, i32, u32);
+
+/// A piece of a ring between crossings: its edge, its ends, the winding change met at its end
+/// (none at the edge's own end) and its two nodes.
+type Piece = (usize, Point, Point, Option<(Set, i32)>, u32, u32);
+
+/// Calls `f` on each piece of `ring` in order; `crossings` are sorted by edge and parameter,
+/// edge `e`'s being `crossings[first[e]..first[e + 1]]`. A ring vertex is the node numbered by
+/// the edge it ends.
+fn each_piece(
+    ring: &std::ops::Range<usize>,
+    edges: &[Edge],
+    crossings: &[Crossing],
+    first: &[usize],
+    mut f: impl FnMut(Piece),
+) {
+    for e in ring.clone() {
+        let before = (if e == ring.start { ring.end - 1 } else { e - 1 }) as u32;
+        let (mut from, mut from_node) = (edges[e].a, before);
+        for c in &crossings[first[e]..first[e + 1]] {
+            f((e, from, c.2, Some((c.3, c.4)), from_node, c.5));
+            (from, from_node) = (c.2, c.5);
+        }
+        f((e, from, edges[e].b, None, from_node, e as u32));
+    }
 }
 
 /// An edge in the sweep of [`measure`]: where its x-range ends, its y-range, the first band it
