@@ -384,13 +384,24 @@ pub fn rings_within(rings: &[Polygon], window: (f64, f64, f64, f64)) -> Vec<Poly
 /// point strictly inside the box keeps its winding number; where the ring leaves the box its
 /// clipped copy runs along the box's side, so a ring may come back with edges doubled there.
 pub fn clip_to_box(ring: &[Point], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Polygon {
+    // One closure type for the four sides, so that the clipping loop is compiled for it.
+    let side = |y: bool, low: bool, c: f64| {
+        move |p: Point| {
+            let v = if y { p.y } else { p.x };
+            if low {
+                v - c
+            } else {
+                c - v
+            }
+        }
+    };
     clip_to_sides(
         ring,
         [
-            &|p: Point| p.x - x0,
-            &|p: Point| x1 - p.x,
-            &|p: Point| p.y - y0,
-            &|p: Point| y1 - p.y,
+            side(false, true, x0),
+            side(false, false, x1),
+            side(true, true, y0),
+            side(true, false, y1),
         ],
     )
 }
@@ -398,14 +409,15 @@ pub fn clip_to_box(ring: &[Point], (x0, y0, x1, y1): (f64, f64, f64, f64)) -> Po
 /// A ring clipped to the intersection of half-planes, each given by a function that is ≥ 0 on
 /// its inside and affine in the point (so that an edge meets the side where it is zero):
 /// Sutherland–Hodgman, one side at a time, with the properties [`clip_to_box`] states.
-fn clip_to_sides<const N: usize>(ring: &[Point], sides: [&dyn Fn(Point) -> f64; N]) -> Polygon {
+fn clip_to_sides<S: Fn(Point) -> f64, const N: usize>(ring: &[Point], sides: [S; N]) -> Polygon {
     let mut cur: Vec<Point> = ring.to_vec();
+    let mut next: Vec<Point> = Vec::with_capacity(ring.len() + 4);
     for side in sides {
         if cur.is_empty() {
             break;
         }
         let n = cur.len();
-        let mut next = Vec::with_capacity(n + 4);
+        next.clear();
         for i in 0..n {
             let (a, b) = (cur[i], cur[(i + 1) % n]);
             let (da, db) = (side(a), side(b));
@@ -416,7 +428,7 @@ fn clip_to_sides<const N: usize>(ring: &[Point], sides: [&dyn Fn(Point) -> f64; 
                 next.push(a.lerp(b, da / (da - db)));
             }
         }
-        cur = next;
+        std::mem::swap(&mut cur, &mut next);
     }
     cur
 }
@@ -429,7 +441,7 @@ pub fn triangle_overlap_area(t: &[Point; 3], rings: &[Polygon]) -> f64 {
     let side = |a: Point, b: Point| move |p: Point| (b - a).cross(p - a);
     let (s0, s1, s2) = (side(t[0], t[1]), side(t[1], t[2]), side(t[2], t[0]));
     rings_near(rings, bbox(t.iter()))
-        .map(|r| signed_area(&clip_to_sides(r, [&s0, &s1, &s2])))
+        .map(|r| signed_area(&clip_to_sides(r, [s0, s1, s2])))
         .sum::<f64>()
         .max(0.0)
 }
