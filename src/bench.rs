@@ -114,6 +114,8 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     let mut stroke_ious = Vec::new();
     let mut worst: Vec<(f64, char)> = Vec::new();
     let mut iterations = [0usize; 2];
+    // Glyphs by registrations made (1, 2, 3), and by the try kept.
+    let (mut made, mut kept, mut retry_seconds) = ([0usize; 3], [0usize; 3], 0.0);
     // In chunks, so that only a chunk's full results (outlines, skeletons) are held at once.
     for chunk in chars.chunks(256) {
         let results = crate::decompose::decompose_chars(
@@ -135,6 +137,9 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                     for (sum, n) in iterations.iter_mut().zip(d.iterations) {
                         *sum += n;
                     }
+                    made[(d.tries.made as usize).clamp(1, 3) - 1] += 1;
+                    kept[(d.tries.kept as usize).min(2)] += 1;
+                    retry_seconds += d.tries.retry_seconds;
                     if !d.warnings.is_empty() {
                         warned += 1;
                     }
@@ -212,6 +217,10 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         "CPD iterations per glyph, mean: affine {:.1}, non-rigid {:.1}\n",
         iterations[0] as f64 / ious.len().max(1) as f64,
         iterations[1] as f64 / ious.len().max(1) as f64
+    );
+    out += &format!(
+        "registrations per glyph: 1 for {}, 2 for {}, 3 for {}; kept the first {}, second {}, third {}; retries' CPU {retry_seconds:.2} s\n",
+        made[0], made[1], made[2], kept[0], kept[1], kept[2]
     );
     out += &format!(
         "worst: {}\n",

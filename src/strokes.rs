@@ -149,6 +149,19 @@ pub struct Decomposition {
     pub timings: [f64; 4],
     /// EM iterations of the affine and the non-rigid registration.
     pub iterations: [usize; 2],
+    /// The registrations made and which was kept.
+    pub tries: Tries,
+}
+
+/// The registrations [`decompose`] made for a glyph, for the benchmark's report.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Tries {
+    /// Registrations made: 1 to 1 + the retries.
+    pub made: u8,
+    /// Which was kept (0-based).
+    pub kept: u8,
+    /// CPU seconds spent after the first (the retries' registrations and fits).
+    pub retry_seconds: f64,
 }
 
 /// Parameters of the registrations.
@@ -294,21 +307,29 @@ pub fn decompose(
         d
     };
     let mut best = register(&params.affine, &params.nonrigid);
+    let mut tries = Tries {
+        made: 1,
+        ..Tries::default()
+    };
     for (affine, nonrigid) in params.retry.iter().flatten() {
         if best.retry_iou >= params.retry_below {
             break;
         }
         let other = register(affine, nonrigid);
         let spent = [best.timings, other.timings];
+        tries.retry_seconds += other.timings.iter().sum::<f64>();
         if other.iou > best.iou {
             best = other;
+            tries.kept = tries.made;
         }
+        tries.made += 1;
         for (k, t) in best.timings.iter_mut().enumerate() {
             *t = spent[0][k] + spent[1][k];
         }
     }
     best.timings[0] = skeleton_time;
     best.timings[3] += setup_time;
+    best.tries = tries;
     best.skeleton = skel;
     Ok(best)
 }
@@ -673,6 +694,7 @@ fn register_and_fit(
         labels,
         timings,
         iterations,
+        tries: Tries::default(),
     }
 }
 
