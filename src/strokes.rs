@@ -212,18 +212,34 @@ impl Default for DecomposeParams {
         DecomposeParams {
             affine,
             nonrigid,
-            // The second try keeps the affine part nearer the identity and the field stiffer.
-            // Measured on the first 1000 hanzi of WenQuanYi Micro Hei and AR PL SungtiL GB it
-            // raises the IoU mean by 0.004 and 0.005 and the 5th percentile by 0.02 for 10 %
-            // more time; as the first try it does worse than the pair together.
+            // Two retries. One makes the field more local (β 0.5) to follow a radical drawn
+            // unlike the template's (a Songti 阝 or 口); it reuses the first try's affine
+            // registration. The other keeps the affine part nearer the identity and the field
+            // stiffer (ridge 0.1, λ 4). Measured on the first 1000 hanzi of WenQuanYi Micro Hei
+            // and AR PL SungtiL GB, the stiffer one alone raises the IoU mean by 0.004 and 0.005
+            // and the 5th percentile by 0.02 for 10 % more time; as the first try it does worse
+            // than the pair together. The local one, added as a third try, measured on the first
+            // 1500 hanzi against two tries: reconstruction IoU SungtiL 0.9674 → 0.9696 (p5
+            // 0.9018 → 0.9095, min 0.7286 → 0.7789), WenQuanYi 0.9832 → 0.9839 (p5 0.9291 →
+            // 0.9310), FandolHei 0.9834 → 0.9843 (p5 0.9343 → 0.9372); synthetic (1500)
+            // unchanged. β 0.3–0.7 and λ 1–4 do about as well.
             //
-            // The third, where the second has not helped either, makes the field more local
-            // (β 0.5) to follow a radical drawn unlike the template's (a Songti 阝 or 口).
-            // Measured on the first 1500 hanzi against two tries: reconstruction IoU SungtiL
-            // 0.9674 → 0.9696 (p5 0.9018 → 0.9095, min 0.7286 → 0.7789), WenQuanYi 0.9832 →
-            // 0.9839 (p5 0.9291 → 0.9310), FandolHei 0.9834 → 0.9843 (p5 0.9343 → 0.9372);
-            // synthetic (1500) unchanged. β 0.3–0.7 and λ 1–4 do about as well.
+            // The local one goes first: after it, fewer glyphs still need the other. Against
+            // the other order, on all GB2312 hanzi: glyphs fitted three times SungtiL 752 → 520,
+            // WenQuanYi 316 → 278, FandolHei 284 → 246; reconstruction IoU SungtiL 0.9783 →
+            // 0.9784 (p5 0.9483 the same), WenQuanYi 0.9889 → 0.9890 (p5 0.9581 → 0.9586),
+            // FandolHei 0.9881 (p5 0.9585 → 0.9588), KaitiM the same; instructions decomposing
+            // the first 300 SungtiL hanzi 21.78 G → 21.20 G (−2.6 %, callgrind); synthetic (1500)
+            // the same (strong 93.67 % correct, mean stroke IoU 0.9717 → 0.9716); both benchmark
+            // morphs' endpoint fidelity and fold-overs the same to four places.
             retry: [
+                Some((
+                    affine,
+                    CpdParams {
+                        beta: 0.5,
+                        ..nonrigid
+                    },
+                )),
                 Some((
                     CpdParams {
                         ridge: 0.1,
@@ -231,13 +247,6 @@ impl Default for DecomposeParams {
                     },
                     CpdParams {
                         lambda: 4.0,
-                        ..nonrigid
-                    },
-                )),
-                Some((
-                    affine,
-                    CpdParams {
-                        beta: 0.5,
                         ..nonrigid
                     },
                 )),
