@@ -114,8 +114,10 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     let mut stroke_ious = Vec::new();
     let mut worst: Vec<(f64, char)> = Vec::new();
     let mut iterations = [0usize; 2];
-    // Glyphs by registrations made (1, 2, 3), and by the try kept.
-    let (mut made, mut kept, mut retry_seconds) = ([0usize; 3], [0usize; 3], 0.0);
+    // Glyphs by registrations made (1 to 1 + the retries), and by the try kept.
+    use crate::strokes::RETRIES;
+    let (mut made, mut kept, mut retry_seconds) =
+        ([0usize; RETRIES + 1], [0usize; RETRIES + 1], 0.0);
     // In chunks, so that only a chunk's full results (outlines, skeletons) are held at once.
     for chunk in chars.chunks(256) {
         let results = crate::decompose::decompose_chars(
@@ -137,8 +139,8 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                     for (sum, n) in iterations.iter_mut().zip(d.iterations) {
                         *sum += n;
                     }
-                    made[(d.tries.made as usize).clamp(1, 3) - 1] += 1;
-                    kept[(d.tries.kept as usize).min(2)] += 1;
+                    made[d.tries.made as usize - 1] += 1;
+                    kept[d.tries.kept as usize] += 1;
                     retry_seconds += d.tries.retry_seconds;
                     if !d.warnings.is_empty() {
                         warned += 1;
@@ -218,9 +220,20 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         iterations[0] as f64 / ious.len().max(1) as f64,
         iterations[1] as f64 / ious.len().max(1) as f64
     );
+    let ordinals: [&str; RETRIES + 1] = ["first", "second", "third"];
     out += &format!(
-        "registrations per glyph: 1 for {}, 2 for {}, 3 for {}; kept the first {}, second {}, third {}; retries' CPU {retry_seconds:.2} s\n",
-        made[0], made[1], made[2], kept[0], kept[1], kept[2]
+        "registrations per glyph: {}; kept the {}; retries' CPU {retry_seconds:.2} s\n",
+        made.iter()
+            .enumerate()
+            .map(|(k, n)| format!("{} for {n}", k + 1))
+            .collect::<Vec<_>>()
+            .join(", "),
+        ordinals
+            .iter()
+            .zip(kept)
+            .map(|(o, n)| format!("{o} {n}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     out += &format!(
         "worst: {}\n",

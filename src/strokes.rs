@@ -156,13 +156,16 @@ pub struct Decomposition {
 /// The registrations [`decompose`] made for a glyph, for the benchmark's report.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Tries {
-    /// Registrations made: 1 to 1 + the retries.
+    /// Registrations made: 1 to 1 + [`RETRIES`].
     pub made: u8,
     /// Which was kept (0-based).
     pub kept: u8,
     /// CPU seconds spent after the first (the retries' registrations and fits).
     pub retry_seconds: f64,
 }
+
+/// How many further registrations [`DecomposeParams::retry`] holds.
+pub const RETRIES: usize = 2;
 
 /// Parameters of the registrations.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -172,7 +175,7 @@ pub struct DecomposeParams {
     /// Further registrations (affine, non-rigid), each tried in turn while the best one's
     /// strokes so far reconstruct the glyph with an IoU below `retry_below`; the best is kept.
     /// CPD finds a local optimum, and a glyph far from its template can fall into a wrong one.
-    pub retry: [Option<(CpdParams, CpdParams)>; 2],
+    pub retry: [Option<(CpdParams, CpdParams)>; RETRIES],
     pub retry_below: f64,
 }
 
