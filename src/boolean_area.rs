@@ -81,16 +81,62 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     b: &[Q],
     gaps: bool,
 ) -> Option<Measure> {
-    let mut edges: Vec<Edge> = Vec::new();
+    // The buffers are taken for the call and put back after it (a call that panics leaves
+    // fresh ones behind).
+    let mut scratch = SCRATCH.take();
+    let m = measure_with(a, b, gaps, &mut scratch);
+    SCRATCH.set(scratch);
+    m
+}
+
+thread_local! {
+    /// Each thread's [`Scratch`] for [`measure`].
+    static SCRATCH: std::cell::Cell<Scratch> = std::cell::Cell::new(Scratch::default());
+}
+
+/// [`measure`]'s working buffers, kept between calls: it is called tens of times per glyph
+/// (every candidate stroke is measured against the glyph), and allocating them afresh each
+/// time cost more than the arithmetic of a small measure.
+#[derive(Default)]
+struct Scratch {
+    edges: Vec<Edge>,
+    rings: Vec<std::ops::Range<usize>>,
+    pts: Vec<Point>,
+    order: Vec<u128>,
+    active: [Vec<Vec<Active>>; 2],
+    near: Vec<(u32, u32)>,
+    crossings: Vec<Crossing>,
+    first: Vec<usize>,
+    boxes: Vec<(f64, f64, f64, f64)>,
+}
+
+fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
+    a: &[P],
+    b: &[Q],
+    gaps: bool,
+    scratch: &mut Scratch,
+) -> Option<Measure> {
+    let Scratch {
+        edges,
+        rings,
+        pts,
+        order,
+        active,
+        near,
+        crossings,
+        first,
+        boxes,
+    } = scratch;
+    edges.clear();
     // Each ring's edges, in order, as a range of `edges`.
-    let mut rings: Vec<std::ops::Range<usize>> = Vec::new();
+    rings.clear();
     let sets = a
         .iter()
         .map(|p| (Set::A, p.as_ref()))
         .chain(b.iter().map(|p| (Set::B, p.as_ref())));
     for (set, poly) in sets {
         let r = rings.len() as u32;
-        let mut pts: Vec<Point> = Vec::with_capacity(poly.len());
+        pts.clear();
         for &p in poly {
             if pts.last() != Some(&p) {
                 pts.push(p);
@@ -139,21 +185,23 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     let max_x = |e: &Edge| e.a.x.max(e.b.x);
     let (ax0, ay0, ax1, ay1) =
         crate::geometry::bbox(edges.iter().filter(|e| e.set == Set::A).map(|e| &e.a));
-    let mut order = edges
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| {
-            e.set == Set::A
-                || (max_x(e) >= ax0
-                    && min_x(e) <= ax1
-                    && e.a.y.max(e.b.y) >= ay0
-                    && e.a.y.min(e.b.y) <= ay1)
-        })
-        .map(|(k, e)| (crate::geometry::total_key(min_x(e)) as u128) << 32 | k as u128)
-        .collect::<Vec<u128>>();
+    order.clear();
+    order.extend(
+        edges
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| {
+                e.set == Set::A
+                    || (max_x(e) >= ax0
+                        && min_x(e) <= ax1
+                        && e.a.y.max(e.b.y) >= ay0
+                        && e.a.y.min(e.b.y) <= ay1)
+            })
+            .map(|(k, e)| (crate::geometry::total_key(min_x(e)) as u128) << 32 | k as u128),
+    );
     // By left end, then index: one integer sort of the two packed (the index in the low bits).
     order.sort_unstable();
-    let mut crossings: Vec<Crossing> = Vec::new();
+    crossings.clear();
     // The edges of each set whose x-range reaches the sweep, with that range's end and their
     // y-range, kept beside the index so that most pairs are rejected without reading the edge.
     // They are filed in horizontal bands, each edge in every band its y-range meets, so that an
@@ -161,9 +209,12 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     // both meet, and the pairs of one edge in the order the edges entered the sweep, so that
     // the crossings (and the nodes they are numbered by) come in the order one list would give.
     let bands = Bands::new(order.iter().map(|&v| &edges[v as u32 as usize]));
-    let mut active: [Vec<Vec<Active>>; 2] =
-        [vec![Vec::new(); bands.count], vec![Vec::new(); bands.count]];
-    let mut near: Vec<(u32, u32)> = Vec::new();
+    for lists in active.iter_mut() {
+        lists.resize_with(lists.len().max(bands.count), Vec::new);
+        for list in &mut lists[..bands.count] {
+            list.clear();
+        }
+    }
     for (rank, &v) in order.iter().enumerate() {
         let i = v as u32;
         let ei = &edges[i as usize];
@@ -185,7 +236,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
                 }
             }
             near.sort_unstable();
-            for &(_, j) in &near {
+            for &(_, j) in near.iter() {
                 let ej = &edges[j as usize];
                 let (o1, o2) = (orient(ei.a, ei.b, ej.a), orient(ei.a, ei.b, ej.b));
                 if (o1 > 0.0) == (o2 > 0.0) {
@@ -224,8 +275,9 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
     crossings.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
     // Each edge's crossings, as a range of `crossings`.
-    let mut first = vec![0usize; edges.len() + 1];
-    for c in &crossings {
+    first.clear();
+    first.resize(edges.len() + 1, 0);
+    for c in crossings.iter() {
         first[c.0 as usize + 1] += 1;
     }
     for k in 0..edges.len() {
@@ -234,15 +286,17 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
 
     let origin = edges[0].a;
     // Each ring's bounding box, so that a ray skips the rings it cannot cross.
-    let boxes: Vec<(f64, f64, f64, f64)> = rings
-        .iter()
-        .map(|r| crate::geometry::bbox(edges[r.clone()].iter().map(|e| &e.a)))
-        .collect();
+    boxes.clear();
+    boxes.extend(
+        rings
+            .iter()
+            .map(|r| crate::geometry::bbox(edges[r.clone()].iter().map(|e| &e.a))),
+    );
     let (mut union_a, mut inter) = (0.0, 0.0);
     // The gaps' boundary pieces, directed with the gap on their left: (from, start node, end
     // node); a ring vertex is the node numbered by the edge it ends.
     let mut gap_pieces: Vec<(Point, u32, u32)> = Vec::new();
-    for ring in &rings {
+    for ring in rings.iter() {
         // The windings are counted from the ring's longest piece, the one least affected by
         // how precisely the crossings are placed along it.
         let mut w = [0i32; 2];
