@@ -160,7 +160,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                                     .iter()
                                     .map(|p| placement.to_box * *p)
                                     .collect();
-                                stroke_ious.push(iou(&[poly.clone()], &[truth]));
+                                stroke_ious.push(iou(std::slice::from_ref(poly), &[truth]));
                             }
                         }
                     }
@@ -196,7 +196,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         );
     }
     let mut kv: Vec<(&str, usize)> = kinds.into_iter().collect();
-    kv.sort_by(|a, b| b.1.cmp(&a.1));
+    kv.sort_by_key(|a| std::cmp::Reverse(a.1));
     out += &format!(
         "glyphs with a warning: {warned} ({:.1} %); by kind: {}\n",
         100.0 * warned as f64 / ious.len().max(1) as f64,

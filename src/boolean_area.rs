@@ -301,7 +301,7 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         // how precisely the crossings are placed along it.
         let mut w = [0i32; 2];
         let mut longest: Option<(f64, usize, Point, [i32; 2])> = None;
-        each_piece(ring, &edges, &crossings, &first, |piece| {
+        each_piece(ring, edges, crossings, first, |piece| {
             let (e, from, to, change, ..) = piece;
             let len = (to - from).hypot2();
             if longest.is_none_or(|l| len > l.0) {
@@ -314,10 +314,10 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         let (_, e, m, at) = longest.expect("a ring has edges");
         // Right of B's own edges, w_B is 0 (B is a union), and its edges are not tested
         // against each other.
-        let right = winding_right_of(&edges, &rings, &boxes, e, m, edges[e].set == Set::A);
+        let right = winding_right_of(edges, rings, boxes, e, m, edges[e].set == Set::A);
         let start = [right[0] - at[0], right[1] - at[1]];
         let mut w = start;
-        each_piece(ring, &edges, &crossings, &first, |piece| {
+        each_piece(ring, edges, crossings, first, |piece| {
             let (e, from, to, change, from_node, to_node) = piece;
             let left = match edges[e].set {
                 Set::A => [w[0] + 1, w[1]],

@@ -550,7 +550,7 @@ mod tests {
         assert!(segs <= 16, "{segs} segments for a circle");
         let d = max_distance_to(&path, &ring);
         assert!(d <= 0.5 + 0.1, "max distance {d}");
-        let v = iou(&flatten(&path, 0.01), &[ring.clone()]);
+        let v = iou(&flatten(&path, 0.01), std::slice::from_ref(&ring));
         assert!(v > 0.997, "iou {v}");
     }
 
@@ -652,7 +652,7 @@ mod tests {
         assert!(path.segments().count() <= 12);
         let d = max_distance_to(&path, &ring);
         assert!(d <= 0.5 + 0.1, "max distance {d}");
-        let v = iou(&flatten(&path, 0.01), &[ring.clone()]);
+        let v = iou(&flatten(&path, 0.01), std::slice::from_ref(&ring));
         assert!(v > 0.997, "iou {v}");
     }
 }

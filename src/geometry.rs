@@ -600,7 +600,7 @@ mod tests {
     #[test]
     fn moments_of_rectangles() {
         let r = rect(10.0, 20.0, 70.0, 40.0);
-        let m = Moments::of(&[r.clone()]);
+        let m = Moments::of(std::slice::from_ref(&r));
         assert!((m.area - 1200.0).abs() < 1e-9);
         assert!((m.centroid() - Point::new(40.0, 30.0)).hypot() < 1e-9);
         let c = m.covariance();

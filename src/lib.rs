@@ -9,6 +9,9 @@
 //! [`geometry`], [`simple`] (whether polygons are simple), [`boolean_area`] (areas and gaps without an overlay) and [`triangulate`]; the character sets in [`charset`]. The commands' jobs are
 //! [`convert`] and [`compare`]; [`variable`] writes a variable font with a morph axis; [`draw`] makes SVG sheets and [`bench`](mod@bench) the benchmark figures.
 #![warn(missing_docs)]
+// A loop over vertex (or ring) numbers that reads and writes several arrays by the one number
+// says so more plainly with the index than with zipped iterators.
+#![allow(clippy::needless_range_loop)]
 #![allow(missing_docs)] // lifted stage by stage as the modules' docs are completed
 
 pub mod arap;

@@ -582,10 +582,12 @@ pub fn assemble(
         us_upper_optical_point_size: None,
     };
     let name = Name::new(name_records(meta));
-    let mut post = Post::default();
-    post.version = Version16Dot16::VERSION_3_0;
-    post.underline_position = FWord::new(-(meta.upem as i32 / 10) as i16);
-    post.underline_thickness = FWord::new((meta.upem as i32 / 20) as i16);
+    let post = Post {
+        version: Version16Dot16::VERSION_3_0,
+        underline_position: FWord::new(-(meta.upem as i32 / 10) as i16),
+        underline_thickness: FWord::new((meta.upem as i32 / 20) as i16),
+        ..Post::default()
+    };
 
     let mut fb = FontBuilder::new();
     let add = |e: write_fonts::BuilderError| err(format!("{e:?}"));

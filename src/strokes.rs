@@ -912,7 +912,7 @@ mod tests {
         let glyph = glyph_of(&[bar.clone(), dot.clone()]);
         // The stroke: a slanted quadrilateral, 110 units right of the dot.
         let off: Polygon = crate::geometry::resample_closed(
-            &vec![
+            &[
                 Point::new(260.0, 210.0),
                 Point::new(300.0, 200.0),
                 Point::new(310.0, 250.0),
@@ -1275,8 +1275,8 @@ mod tests {
         let (pinned, freed) = (fit(&[]), fit(&ends));
         assert!(is_simple(&pinned) && is_simple(&freed));
         let (a, b) = (
-            iou(&[pinned.clone()], &glyph.contours),
-            iou(&[freed.clone()], &glyph.contours),
+            iou(std::slice::from_ref(&pinned), &glyph.contours),
+            iou(std::slice::from_ref(&freed), &glyph.contours),
         );
         assert!(b > a + 0.015, "IoU pinned {a:.4}, freed {b:.4}");
         assert!(

@@ -423,6 +423,6 @@ mod tests {
         ];
         let g = glyph(&[vec![sq.clone()]]);
         assert!((kurbo::Shape::area(&g).abs() - 10000.0).abs() < 1e-6);
-        assert!((iou(&[sq.clone()], &[sq]) - 1.0).abs() < 1e-9);
+        assert!((iou(std::slice::from_ref(&sq), std::slice::from_ref(&sq)) - 1.0).abs() < 1e-9);
     }
 }

@@ -483,8 +483,8 @@ fn compensate(dense: &[Point], s: &[f64], arcs: &[(f64, bool)], fixed: &[bool]) 
                 return 0.0;
             }
             let mut best: f64 = 0.0;
-            let mut j = s.partition_point(|&v| v <= t0.rem_euclid(total));
-            for _ in 0..n {
+            let j0 = s.partition_point(|&v| v <= t0.rem_euclid(total));
+            for j in j0..j0 + n {
                 let mut tj = s[j % n];
                 while tj <= t0 {
                     tj += total;
@@ -496,7 +496,6 @@ fn compensate(dense: &[Point], s: &[f64], arcs: &[(f64, bool)], fixed: &[bool]) 
                 if h.abs() > best.abs() {
                     best = h;
                 }
-                j += 1;
             }
             best
         })

@@ -72,7 +72,7 @@ impl Banded {
         for p in rings.iter().flat_map(|r| r.iter()) {
             (y0, y1) = (y0.min(p.y), y1.max(p.y));
         }
-        if !(y0 <= y1) {
+        if y0.is_nan() || y1.is_nan() || y0 > y1 {
             return Banded {
                 y0: 0.0,
                 height,
@@ -86,8 +86,8 @@ impl Banded {
             let n = ring.len();
             for i in 0..n {
                 let (a, b) = (ring[i], ring[(i + 1) % n]);
-                for k in band(a.y.min(b.y))..=band(a.y.max(b.y)) {
-                    bands[k].push((a, b));
+                for edges in &mut bands[band(a.y.min(b.y))..=band(a.y.max(b.y))] {
+                    edges.push((a, b));
                 }
             }
         }
@@ -97,7 +97,7 @@ impl Banded {
     /// Winding number of the rings around `p`, as [`winding`] gives it.
     pub fn winding(&self, p: Point) -> i32 {
         let k = (p.y - self.y0) / self.height;
-        if !(k >= 0.0) || self.bands.is_empty() {
+        if k.is_nan() || k < 0.0 || self.bands.is_empty() {
             return 0;
         }
         let band = &self.bands[(k as usize).min(self.bands.len() - 1)];

@@ -114,7 +114,7 @@ fn cubic_to_quadratic_conversion_stays_within_tolerance() {
                     .fold(f64::INFINITY, f64::min)
                     .sqrt();
                 assert!(
-                    d <= zimorph::output::CUBIC_TOLERANCE * 1.01 + 1e-6 && d <= 0.5,
+                    d <= (zimorph::output::CUBIC_TOLERANCE * 1.01 + 1e-6).min(0.5),
                     "{}: a quadratic point is {d:.3} units off the cubic outline",
                     entry.ch
                 );

@@ -70,7 +70,7 @@ pub(super) fn push_out(
                 let q = samples.pts[i];
                 let d = q - p;
                 let l = d.hypot();
-                if l < 1e-9 || l > PUSH_DISTANCE {
+                if !(1e-9..=PUSH_DISTANCE).contains(&l) {
                     return;
                 }
                 if d.dot(n) / l >= cos_max
