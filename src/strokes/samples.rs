@@ -295,14 +295,20 @@ impl Edge {
         }
     }
 
-    /// Squared distance from `p`.
+    /// Squared distance from `p`: to the nearest point a + t·ab, t = (p − a)·ab / |ab|²
+    /// clamped to [0, 1]. Where the projection falls beyond an end (most of the edges a query
+    /// meets) that end is the nearest point, and the division is not made; the distance is
+    /// the one the clamped t gives.
     fn distance2(&self, p: Point) -> f64 {
-        let t = if self.l2 > 0.0 {
-            ((p - self.a).dot(self.ab) / self.l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        (p - (self.a + self.ab * t)).hypot2()
+        let ap = p - self.a;
+        let dot = ap.dot(self.ab);
+        if dot <= 0.0 {
+            return ap.hypot2();
+        }
+        if dot >= self.l2 {
+            return (p - (self.a + self.ab)).hypot2();
+        }
+        (p - (self.a + self.ab * (dot / self.l2))).hypot2()
     }
 }
 
@@ -534,5 +540,42 @@ impl SampleGrid {
             }
         }
         best.map(|b| b.1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An edge's distance is the one the clamped projection gives, to the bit, for points
+    /// beside it, beyond either end and on it, and for an edge of no length.
+    #[test]
+    fn an_edges_distance_is_the_clamped_projections() {
+        let clamped = |e: &Edge, p: Point| {
+            let t = if e.l2 > 0.0 {
+                ((p - e.a).dot(e.ab) / e.l2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (e.a + e.ab * t)).hypot2()
+        };
+        let mut next = crate::geometry::numbers(11);
+        let mut coord = || (next() % 4001) as f64 / 8.0 - 250.0;
+        for _ in 0..4000 {
+            let a = Point::new(coord(), coord());
+            let b = if coord() < -200.0 {
+                a
+            } else {
+                Point::new(coord(), coord())
+            };
+            let e = Edge::new(a, b, 0, 0);
+            for p in [Point::new(coord(), coord()), a, b, a.midpoint(b)] {
+                assert_eq!(
+                    e.distance2(p).to_bits(),
+                    clamped(&e, p).to_bits(),
+                    "{a:?} {b:?} {p:?}"
+                );
+            }
+        }
     }
 }
