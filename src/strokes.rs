@@ -233,8 +233,10 @@ impl Default for DecomposeParams {
             // 0.9784 (p5 0.9483 the same), WenQuanYi 0.9889 → 0.9890 (p5 0.9581 → 0.9586),
             // FandolHei 0.9881 (p5 0.9585 → 0.9588), KaitiM the same; instructions decomposing
             // the first 300 SungtiL hanzi 21.78 G → 21.20 G (−2.6 %, callgrind); synthetic (1500)
-            // the same (strong 93.67 % correct, mean stroke IoU 0.9717 → 0.9716); both benchmark
-            // morphs' endpoint fidelity and fold-overs the same to four places.
+            // the same (strong 93.67 % correct, mean stroke IoU 0.9717 → 0.9716). The benchmark
+            // morphs (`bench morph`): fold-overs KaitiM → WenQuanYi 19 → 21, SungtiL → FandolHei
+            // 62 → 66 (0.26 / 0.83 % → 0.28 / 0.89 %); hanzi IoU t = 0 SungtiL 0.9703 → 0.9704,
+            // t = 1 p5 0.9546 → 0.9550 and 0.9535 → 0.9539, KaitiM at t = 0 the same.
             retry: [
                 Some((
                     affine,

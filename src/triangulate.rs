@@ -72,7 +72,8 @@ impl Banded {
         for p in rings.iter().flat_map(|r| r.iter()) {
             (y0, y1) = (y0.min(p.y), y1.max(p.y));
         }
-        if y0.is_nan() || y1.is_nan() || y0 > y1 {
+        // `min` and `max` pass over NaN, so the two are numbers: infinite only with no points.
+        if y0 > y1 {
             return Banded {
                 y0: 0.0,
                 height,
