@@ -336,6 +336,63 @@ fn rings_near(
     })
 }
 
+/// Vertices per run in [`RingBoxes`].
+const CLIP_RUN: usize = 8;
+
+/// The bounding boxes of a region's rings and of each run of [`CLIP_RUN`] edges of them, which
+/// [`rings_within`] reads to pass over the parts of a ring far from its window: made once for a
+/// region measured in many small windows (a glyph's outline, measured stroke by stroke).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RingBoxes {
+    rings: Vec<RunBoxes>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+struct RunBoxes {
+    whole: (f64, f64, f64, f64),
+    /// Run k holds vertices k·CLIP_RUN ..= (k + 1)·CLIP_RUN (the last one wrapping to 0).
+    runs: Vec<(f64, f64, f64, f64)>,
+}
+
+impl RingBoxes {
+    pub fn of(rings: &[Polygon]) -> RingBoxes {
+        let rings = rings
+            .iter()
+            .map(|r| {
+                let n = r.len();
+                let runs: Vec<_> = (0..n)
+                    .step_by(CLIP_RUN)
+                    .map(|start| {
+                        let end = (start + CLIP_RUN).min(n);
+                        bbox(r[start..end].iter().chain(std::iter::once(&r[end % n])))
+                    })
+                    .collect();
+                let whole = runs.iter().fold(bbox([]), |a, b| {
+                    (a.0.min(b.0), a.1.min(b.1), a.2.max(b.2), a.3.max(b.3))
+                });
+                RunBoxes { whole, runs }
+            })
+            .collect();
+        RingBoxes { rings }
+    }
+}
+
+/// Whether [`clip_to_box`] keeps nothing of a run of edges within the bounding box `b` but
+/// the points where the ring enters and leaves it: every vertex of the run lies inside the
+/// sides clipped before some side, and strictly outside that side. Such a run's vertices
+/// reach that side's pass unchanged and in order, where none of its edges gives a point, so
+/// dropping the vertices between the run's ends (its chord gives none either) leaves every
+/// pass's result the same to the bit.
+fn run_clipped_away(
+    (rx0, ry0, rx1, ry1): (f64, f64, f64, f64),
+    (x0, y0, x1, y1): (f64, f64, f64, f64),
+) -> bool {
+    // The sides in clip_to_box's order: x ≥ x0, x ≤ x1, y ≥ y0, y ≤ y1.
+    rx1 < x0
+        || (rx0 >= x0 && rx0 > x1)
+        || (rx0 >= x0 && rx1 <= x1 && (ry1 < y0 || (ry0 >= y0 && ry0 > y1)))
+}
+
 /// An integer that sorts as `x` does in IEEE total order ([`f64::total_cmp`]), for packing a
 /// coordinate with an index into one key that compares in a few instructions.
 pub fn total_key(x: f64) -> u64 {
@@ -348,17 +405,17 @@ pub fn total_key(x: f64) -> u64 {
 }
 
 /// Area shared by the polygon `p` (non-zero fill) and the region `rings` (simple,
-/// non-overlapping contours, holes reversed — a union); contours whose bounding boxes miss
-/// `p`'s are skipped, the rest clipped to that box. Measured by [`crate::boolean_area`], with
-/// an overlay only where that finds its crossings inconsistent.
-pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
+/// non-overlapping contours, holes reversed — a union) whose boxes are `boxes`; contours whose
+/// bounding boxes miss `p`'s are skipped, the rest clipped to that box. Measured by
+/// [`crate::boolean_area`], with an overlay only where that finds its crossings inconsistent.
+pub fn overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
     // Only the rings' part inside p's box (a margin wide) matters, and the measure's cost
     // grows with the glyph's whole outline otherwise. Clipping keeps every winding number
     // inside the box; the edges it doubles along the box's sides lie outside p, where they
     // cross nothing of p's and cancel in any ray that passes them.
     let m = 1.0;
-    let near = rings_within(rings, (px0 - m, py0 - m, px1 + m, py1 + m));
+    let near = rings_within(rings, boxes, (px0 - m, py0 - m, px1 + m, py1 + m));
     if near.is_empty() {
         return 0.0;
     }
@@ -369,13 +426,45 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon]) -> f64 {
     shapes_area(&to_rings(&a).overlay(&to_rings(&near), OverlayRule::Intersect, FillRule::NonZero))
 }
 
-/// The part of the region `rings` within the box `window`: the rings that reach into it,
-/// clipped to it ([`clip_to_box`]). Every winding number inside the box is kept, so any area
-/// measure of the region within the box can be made on these, which are far shorter than a
-/// glyph's whole outline.
-pub fn rings_within(rings: &[Polygon], window: (f64, f64, f64, f64)) -> Vec<Polygon> {
-    rings_near(rings, window)
-        .map(|r| clip_to_box(r, window))
+/// The part of the region `rings` (with their `boxes`) within the box `window`: the rings
+/// that reach into it, clipped to it ([`clip_to_box`]). Every winding number inside the box is
+/// kept, so any area measure of the region within the box can be made on these, which are far
+/// shorter than a glyph's whole outline.
+///
+/// The clipping passes over the runs of a ring that [`run_clipped_away`] finds (all but
+/// their ends) and copies a ring wholly inside the box: both give what clipping the whole
+/// ring gives, to the bit.
+pub fn rings_within(
+    rings: &[Polygon],
+    boxes: &RingBoxes,
+    window: (f64, f64, f64, f64),
+) -> Vec<Polygon> {
+    debug_assert_eq!(rings.len(), boxes.rings.len());
+    let (x0, y0, x1, y1) = window;
+    let mut kept = Vec::new();
+    rings
+        .iter()
+        .zip(&boxes.rings)
+        .filter_map(|(r, b)| {
+            let (rx0, ry0, rx1, ry1) = b.whole;
+            if !(rx0 <= x1 && x0 <= rx1 && ry0 <= y1 && y0 <= ry1) {
+                return None;
+            }
+            if rx0 >= x0 && rx1 <= x1 && ry0 >= y0 && ry1 <= y1 {
+                return Some(r.clone());
+            }
+            kept.clear();
+            let n = r.len();
+            for (k, &run) in b.runs.iter().enumerate() {
+                let start = k * CLIP_RUN;
+                if run_clipped_away(run, window) {
+                    kept.push(r[start]);
+                } else {
+                    kept.extend_from_slice(&r[start..(start + CLIP_RUN).min(n)]);
+                }
+            }
+            Some(clip_to_box(&kept, window))
+        })
         .filter(|r| r.len() >= 3)
         .collect()
 }
@@ -416,17 +505,18 @@ fn clip_to_sides<S: Fn(Point) -> f64, const N: usize>(ring: &[Point], sides: [S;
         if cur.is_empty() {
             break;
         }
-        let n = cur.len();
         next.clear();
-        for i in 0..n {
-            let (a, b) = (cur[i], cur[(i + 1) % n]);
-            let (da, db) = (side(a), side(b));
+        // Edges in ring order from the first vertex, each side value taken once.
+        let (mut a, mut da) = (cur[0], side(cur[0]));
+        for &b in cur[1..].iter().chain(std::iter::once(&cur[0])) {
+            let db = side(b);
             if da >= 0.0 {
                 next.push(a);
             }
             if (da >= 0.0) != (db >= 0.0) {
                 next.push(a.lerp(b, da / (da - db)));
             }
+            (a, da) = (b, db);
         }
         std::mem::swap(&mut cur, &mut next);
     }
@@ -671,6 +761,54 @@ mod tests {
         assert!((filled_area(&polys) - 4.0).abs() < 1e-9);
     }
 
+    /// Clipping a region's rings to a window over their run boxes gives, to the bit, what
+    /// clipping each whole ring gives: for wavy rings of many vertices (runs outside every side
+    /// in turn, rings inside the window, beside it, around it) and windows of every size.
+    #[test]
+    fn clipping_over_run_boxes_is_clipping_the_whole_rings() {
+        let wavy = |cx: f64, cy: f64, r: f64, n: usize, waves: f64, cw: bool| -> Polygon {
+            let mut ring: Polygon = (0..n)
+                .map(|k| {
+                    let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let rr = r * (1.0 + 0.2 * (waves * a).sin());
+                    Point::new(cx + rr * a.cos(), cy + rr * a.sin())
+                })
+                .collect();
+            if cw {
+                ring.reverse();
+            }
+            ring
+        };
+        let rings = vec![
+            wavy(100.0, 100.0, 90.0, 997, 7.0, false),
+            wavy(100.0, 100.0, 40.0, 301, 5.0, true),
+            wavy(260.0, 60.0, 30.0, 129, 3.0, false),
+            rect(240.0, 150.0, 250.0, 160.0),
+        ];
+        let boxes = RingBoxes::of(&rings);
+        let mut next = numbers(11);
+        let mut rand = |lo: f64, hi: f64| lo + next() as f64 / (1u64 << 31) as f64 * (hi - lo);
+        let (mut skipped, mut whole) = (0, 0);
+        for _ in 0..2000 {
+            let (x0, y0) = (rand(-20.0, 300.0), rand(-20.0, 220.0));
+            let (w, h) = (rand(0.5, 150.0), rand(0.5, 150.0));
+            let window = (x0, y0, x0 + w, y0 + h);
+            let plain: Vec<Polygon> = rings_near(&rings, window)
+                .map(|r| clip_to_box(r, window))
+                .filter(|r| r.len() >= 3)
+                .collect();
+            let fast = rings_within(&rings, &boxes, window);
+            assert_eq!(fast, plain, "window {window:?}");
+            for b in &boxes.rings {
+                let away = b.runs.iter().filter(|&&run| run_clipped_away(run, window));
+                skipped += away.count();
+                let (rx0, ry0, rx1, ry1) = b.whole;
+                whole += (rx0 >= x0 && rx1 <= x0 + w && ry0 >= y0 && ry1 <= y0 + h) as usize;
+            }
+        }
+        assert!(skipped > 10_000 && whole > 20, "{skipped} runs passed over, {whole} rings whole");
+    }
+
     /// Clipping to a triangle gives the area `overlap_area` gives (to 1e-5 of the triangle's:
     /// that moves vertices by up to 1e-7, see `boolean_area`), for triangles across a ring with
     /// a hole, inside it, over the hole and outside it.
@@ -695,7 +833,7 @@ mod tests {
             }
             let (clipped, overlay) = (
                 triangle_overlap_area(&tri, &region),
-                overlap_area(&tri, &region),
+                overlap_area(&tri, &region, &RingBoxes::of(&region)),
             );
             assert!(
                 (clipped - overlay).abs() < 1e-5 * signed_area(&tri).max(1.0),

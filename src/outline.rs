@@ -3,7 +3,7 @@
 //! font no longer matter: outer contours counter-clockwise, holes clockwise, the filled region
 //! always on the left), and resampled evenly.
 
-use crate::geometry::{flatten, resample_closed, union, Polygon};
+use crate::geometry::{flatten, resample_closed, union, Polygon, RingBoxes};
 use kurbo::{Affine, BezPath, ParamCurveNearest, Point};
 
 /// Flattening tolerance in template units.
@@ -14,6 +14,8 @@ pub const FLATTEN_TOLERANCE: f64 = 0.25;
 pub struct Outline {
     /// Simple contours: outer counter-clockwise, holes clockwise.
     pub contours: Vec<Polygon>,
+    /// Their bounding boxes, for the many area measures of strokes against the glyph.
+    pub boxes: RingBoxes,
 }
 
 impl Outline {
@@ -25,7 +27,13 @@ impl Outline {
             .into_iter()
             .filter(|c| c.len() >= 3)
             .collect();
-        Outline { contours }
+        Outline::new(contours)
+    }
+
+    /// The outline made of `contours` (simple, outer counter-clockwise, holes clockwise).
+    pub fn new(contours: Vec<Polygon>) -> Outline {
+        let boxes = RingBoxes::of(&contours);
+        Outline { contours, boxes }
     }
 
     pub fn is_empty(&self) -> bool {

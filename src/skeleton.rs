@@ -318,12 +318,12 @@ mod tests {
     use super::*;
 
     fn outline(rings: Vec<Vec<(f64, f64)>>) -> Outline {
-        Outline {
-            contours: rings
+        Outline::new(
+            rings
                 .into_iter()
                 .map(|r| r.into_iter().map(|(x, y)| Point::new(x, y)).collect())
                 .collect(),
-        }
+        )
     }
 
     #[test]

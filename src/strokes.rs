@@ -74,18 +74,18 @@ const GROWN_OUTSIDE: f64 = 0.12;
 
 /// Whether a stroke polygon can stand as it is: simple, counter-clockwise and with no more
 /// than [`MAX_OUTSIDE`] of its area outside the glyph.
-fn fits_glyph(p: &[Point], contours: &[Polygon]) -> bool {
-    is_simple(p) && signed_area(p) > 0.0 && outside_share(p, contours) <= MAX_OUTSIDE
+fn fits_glyph(p: &[Point], glyph: &Outline) -> bool {
+    is_simple(p) && signed_area(p) > 0.0 && outside_share(p, glyph) <= MAX_OUTSIDE
 }
 
 /// The share of the simple, counter-clockwise polygon `p`'s area that lies outside the glyph
-/// `contours` (a union already, so neither side needs simplifying first).
-fn outside_share(p: &[Point], contours: &[Polygon]) -> f64 {
+/// (a union already, so neither side needs simplifying first).
+fn outside_share(p: &[Point], glyph: &Outline) -> f64 {
     let area = signed_area(p);
     if area <= 0.0 {
         return 1.0;
     }
-    let inside = crate::geometry::overlap_area(p, contours);
+    let inside = crate::geometry::overlap_area(p, &glyph.contours, &glyph.boxes);
     ((area - inside) / area).max(0.0)
 }
 
@@ -509,7 +509,7 @@ fn register_and_fit(
             if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
                 return *v;
             }
-            let v = fits_glyph(p, &outline.contours);
+            let v = fits_glyph(p, outline);
             let mut cache = verdicts.borrow_mut();
             if cache.len() >= 8 {
                 cache.remove(0);
@@ -785,9 +785,7 @@ mod tests {
 
     /// A glyph drawn as these parts: its contours are their union, as Outline makes them.
     fn glyph_of(parts: &[Polygon]) -> Outline {
-        Outline {
-            contours: crate::geometry::union(parts),
-        }
+        Outline::new(crate::geometry::union(parts))
     }
 
     /// Fits one run of `carried` onto `glyph` with the fit's own steps: the outline samples at
@@ -1347,9 +1345,7 @@ mod tests {
     /// takes the glyph's corners back; a corner beyond the reach of every stroke is left.
     #[test]
     fn uncovered_corners_are_taken_by_the_nearest_stroke() {
-        let glyph = Outline {
-            contours: vec![square(0.0, 0.0, 100.0, 100.0)],
-        };
+        let glyph = Outline::new(vec![square(0.0, 0.0, 100.0, 100.0)]);
         let cut: Polygon = [
             (10.0, 0.0),
             (50.0, 0.0),
@@ -1371,9 +1367,7 @@ mod tests {
         assert!(iou(&[cut], &glyph.contours) < 0.99);
 
         // A stroke far from the corner it does not cover leaves it.
-        let glyph = Outline {
-            contours: vec![square(0.0, 0.0, 400.0, 100.0)],
-        };
+        let glyph = Outline::new(vec![square(0.0, 0.0, 400.0, 100.0)]);
         let short = square(0.0, 0.0, 200.0, 100.0);
         let mut strokes = vec![short.clone()];
         take_corners(&mut strokes, &glyph);

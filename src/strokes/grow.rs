@@ -106,7 +106,11 @@ fn local_outline(
         around.extend([poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]]);
     }
     let (x0, y0, x1, y1) = crate::geometry::bbox(&around);
-    crate::geometry::rings_within(&outline.contours, (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0))
+    crate::geometry::rings_within(
+        &outline.contours,
+        &outline.boxes,
+        (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0),
+    )
 }
 
 /// The glyph's sharp corners are made the strokes' own. A convex corner that no stroke covers
@@ -292,7 +296,7 @@ pub(super) fn fill_gaps(
 /// A stroke grown into a gap may be kept: it is counter-clockwise and has no more than
 /// [`GROWN_OUTSIDE`] of its area outside the glyph.
 fn fits_grown(p: &[Point], outline: &Outline) -> bool {
-    signed_area(p) > 0.0 && outside_share(p, &outline.contours) <= GROWN_OUTSIDE
+    signed_area(p) > 0.0 && outside_share(p, outline) <= GROWN_OUTSIDE
 }
 
 /// The parts of a glyph no stroke covers, as [`fill_gaps`] and [`stretch_ends`] read them:
@@ -351,7 +355,8 @@ pub(super) fn stretch_ends(
     // The stretched stroke `after` has little outside the glyph, and gains more of the glyph
     // than of its outside, against `before`.
     let closer = |before: &[Point], after: &[Point]| {
-        let inside = |p: &[Point]| crate::geometry::overlap_area(p, &outline.contours);
+        let inside =
+            |p: &[Point]| crate::geometry::overlap_area(p, &outline.contours, &outline.boxes);
         let a1 = signed_area(after);
         let i1 = inside(after);
         if a1 <= 0.0 || a1 - i1 > GROWN_OUTSIDE * a1 {
@@ -604,7 +609,7 @@ pub(super) fn relocate_lost(
             strokes[s].len() >= 3
                 && area > 0.0
                 && area * LOST_OUTSIDE < before.outside
-                && outside_share(&strokes[s], &outline.contours) > LOST_OUTSIDE
+                && outside_share(&strokes[s], outline) > LOST_OUTSIDE
         })
         .collect();
     if lost.is_empty() {
@@ -650,7 +655,7 @@ pub(super) fn relocate_lost(
                 );
                 let Some(poly) = [pushed, clamped, mapped]
                     .into_iter()
-                    .find(|p| fits_glyph(p, &outline.contours))
+                    .find(|p| fits_glyph(p, outline))
                 else {
                     continue;
                 };
