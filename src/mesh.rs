@@ -437,6 +437,13 @@ fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3
     }
     let mut tris = Vec::with_capacity(n - 2);
     let ear = |p: &[Point], t: [u32; 3]| Ear::new(t.map(|k| p[k as usize]));
+    // Why each candidate ear (by its middle vertex) was last passed over, with its corners
+    // then: inverted in a shape (which holds while the ear is the same), or a vertex inside it
+    // (which blocks it while that vertex stays). Such an ear is passed over again without its
+    // tests, instead of being searched after every cut elsewhere; the cuts are those that
+    // searching every ear every time makes.
+    let mut passed: Vec<Option<([u32; 3], Option<u32>)>> = vec![None; n];
+    let mut in_ring = vec![true; n];
     let mut start = 0;
     while ring.len() > 3 {
         let m = ring.len();
@@ -444,21 +451,31 @@ fn ear_clip_both(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3
         for k in 0..m {
             let i = (start + k) % m;
             let t = [ring[(i + m - 1) % m], ring[i], ring[(i + 1) % m]];
+            let mid = t[1] as usize;
+            match passed[mid] {
+                Some((e, None)) if e == t => continue,
+                Some((e, Some(v))) if e == t && in_ring[v as usize] => continue,
+                _ => {}
+            }
             if !valid_in(a, b, &t) {
+                passed[mid] = Some((t, None));
                 continue;
             }
             let (ea, eb) = (ear(a, t), ear(b, t));
-            let blocked = ring
-                .iter()
-                .any(|&v| !t.contains(&v) && (ea.holds(a[v as usize]) || eb.holds(b[v as usize])));
-            if !blocked {
-                cut = Some((i, t));
-                break;
+            let blocker = ring.iter().find(|&&v| {
+                (ea.holds(a[v as usize]) || eb.holds(b[v as usize])) && !t.contains(&v)
+            });
+            match blocker {
+                Some(&v) => passed[mid] = Some((t, Some(v))),
+                None => {
+                    cut = Some((i, t));
+                    break;
+                }
             }
         }
         let (i, t) = cut?;
         tris.push(t);
-        ring.remove(i);
+        in_ring[ring.remove(i) as usize] = false;
         start = i % ring.len();
     }
     let t = [ring[0], ring[1], ring[2]];
@@ -561,6 +578,79 @@ mod tests {
             let plain = left_of_every_side(corners, q);
             assert_eq!(Ear::new(corners).holds(q), plain, "{corners:?} {q:?}");
         }
+    }
+
+    /// Ear clipping that searches every candidate ear afresh after each cut, as
+    /// [`ear_clip_both`] is specified.
+    fn ear_clip_searching_all(a: &[Point], b: &[Point], reversed: bool) -> Option<Vec<[u32; 3]>> {
+        let n = a.len();
+        let mut ring: Vec<u32> = (0..n as u32).collect();
+        if reversed {
+            ring.reverse();
+        }
+        let mut tris = Vec::new();
+        let ear = |p: &[Point], t: [u32; 3]| Ear::new(t.map(|k| p[k as usize]));
+        let mut start = 0;
+        while ring.len() > 3 {
+            let m = ring.len();
+            let (i, t) = (0..m).find_map(|k| {
+                let i = (start + k) % m;
+                let t = [ring[(i + m - 1) % m], ring[i], ring[(i + 1) % m]];
+                let (ea, eb) = (ear(a, t), ear(b, t));
+                let blocked = ring.iter().any(|&v| {
+                    !t.contains(&v) && (ea.holds(a[v as usize]) || eb.holds(b[v as usize]))
+                });
+                (valid_in(a, b, &t) && !blocked).then_some((i, t))
+            })?;
+            tris.push(t);
+            ring.remove(i);
+            start = i % ring.len();
+        }
+        let t = [ring[0], ring[1], ring[2]];
+        valid_in(a, b, &t).then(|| {
+            tris.push(t);
+            tris
+        })
+    }
+
+    /// Passing over the ears found inverted or blocked before cuts what searching them all
+    /// again cuts: on star-shaped rings and their jittered, sheared copies (many ears blocked,
+    /// some inverted in one shape), clockwise and counter-clockwise.
+    #[test]
+    fn ear_clipping_cuts_what_a_full_search_cuts() {
+        let mut next = crate::geometry::numbers(5);
+        let mut rand = || next() as f64 / (1u64 << 31) as f64;
+        let (mut found, mut none) = (0, 0);
+        for _ in 0..300 {
+            let n = 6 + (rand() * 40.0) as usize;
+            let spiky = rand();
+            let a: Vec<Point> = (0..n)
+                .map(|k| {
+                    let ang = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 50.0 * (1.0 - spiky * 0.8 * rand());
+                    Point::new(r * ang.cos(), r * ang.sin())
+                })
+                .collect();
+            let shear = rand() - 0.5;
+            let b: Vec<Point> = a
+                .iter()
+                .map(|p| Point::new(p.x + shear * p.y + 6.0 * rand(), p.y + 6.0 * rand()))
+                .collect();
+            for (a, b, reversed) in [(a.clone(), b.clone(), false), {
+                let (mut a, mut b) = (a.clone(), b.clone());
+                a.reverse();
+                b.reverse();
+                (a, b, true)
+            }] {
+                let fast = ear_clip_both(&a, &b, reversed);
+                assert_eq!(fast, ear_clip_searching_all(&a, &b, reversed));
+                match fast {
+                    Some(_) => found += 1,
+                    None => none += 1,
+                }
+            }
+        }
+        assert!(found > 100 && none > 10, "{found} clipped, {none} not");
     }
 
     fn all_valid(a: &[Point], b: &[Point], tris: &[[u32; 3]]) -> bool {
