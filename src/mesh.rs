@@ -181,17 +181,14 @@ fn valid_in(a: &[Point], b: &[Point], t: &[u32; 3]) -> bool {
     orientation(a, t) != Orientation::Inverted && orientation(b, t) != Orientation::Inverted
 }
 
-/// The template's mesh applied to a glyph's strokes in two fonts: the stroke triangulations
-/// (mended where invalid) and the connection triangles (dropped where invalid).
+/// The template's mesh applied to a glyph's strokes in two fonts, without the connection
+/// triangles ([`linked`] adds them): each stroke's triangulation, mended where invalid.
 ///
 /// `source[i]` and `target[i]` must have the vertex count of template stroke `i`. Without
-/// `links` the strokes stay separate pieces (each then moves with its own centroid).
-pub fn stroke_mesh(
-    template: &Template,
-    source: &[Polygon],
-    target: &[Polygon],
-    links: bool,
-) -> Mesh {
+/// links the strokes stay separate pieces (each then moves with its own centroid). A glyph
+/// whose linked mesh folds over is tried with its strokes apart, and both meshes share these
+/// rings, which are most of a mesh's work.
+pub fn stroke_rings(template: &Template, source: &[Polygon], target: &[Polygon]) -> Mesh {
     let mut mesh = Mesh::default();
     let mut local: Vec<[u32; 3]> = Vec::new();
     for (s, st) in template.strokes.iter().enumerate() {
@@ -203,9 +200,12 @@ pub fn stroke_mesh(
         );
         mesh.push_ring(&source[s], &target[s], Some(&local));
     }
-    if !links {
-        return mesh;
-    }
+    mesh
+}
+
+/// The stroke rings of [`stroke_rings`] with the template's connection triangles that join
+/// the strokes (those invalid in either font dropped).
+pub fn linked(mut mesh: Mesh, template: &Template) -> Mesh {
     let off = template.vertex_offsets();
     let g = |v: crate::template::VertexRef| (off[v.stroke as usize] + v.index as usize) as u32;
     mesh.push_links(

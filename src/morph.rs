@@ -25,7 +25,7 @@ use crate::fit::fit_rings;
 use crate::generic::generic_mesh;
 use crate::geometry::union;
 use crate::input::{Font, FontFile, Glyph};
-use crate::mesh::{compatible_triangulations, stroke_mesh, Mesh, MeshReport};
+use crate::mesh::{compatible_triangulations, linked, stroke_rings, Mesh, MeshReport};
 use crate::outline::Outline;
 use crate::output::{build_font, point_count, FontMeta, Metrics, OutGlyph};
 use crate::placement::Placement;
@@ -557,8 +557,15 @@ impl<'a> Morph<'a> {
                         w.dedup();
                         report.warnings.extend(w);
                     }
+                    // The strokes' rings are made once; the glyph's mesh links them, and
+                    // where that folds over or swings, they are tried apart.
+                    let rings = stroke_rings(&template, &ds.strokes, &dt.strokes);
                     let build = |links: bool| {
-                        let mesh = stroke_mesh(&template, &ds.strokes, &dt.strokes, links);
+                        let mesh = if links {
+                            linked(rings.clone(), &template)
+                        } else {
+                            rings.clone()
+                        };
                         Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
                             .map(|arap| (mesh, arap))
                     };
@@ -587,9 +594,7 @@ impl<'a> Morph<'a> {
                             }
                             // Strokes that still swing move on straight lines.
                             if check.detour > MAX_DETOUR {
-                                let unlinked =
-                                    stroke_mesh(&template, &ds.strokes, &dt.strokes, false);
-                                if let Some((m, a, c, k)) = straighten(unlinked) {
+                                if let Some((m, a, c, k)) = straighten(rings.clone()) {
                                     report.warnings.push(format!(
                                         "{k} stroke(s) move on straight lines: their as-rigid-as-possible path swings (their points do not correspond)"
                                     ));
