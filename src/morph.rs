@@ -578,6 +578,8 @@ impl<'a> Morph<'a> {
                             // apart.
                             let clock = Instant::now();
                             let mut check = check_path(&mesh, &arap);
+                            // The strokes apart, solved and checked, where tried and not kept.
+                            let mut apart = None;
                             if !check.clean()
                                 && mesh.report.dropped_links < template.connections.len()
                             {
@@ -589,12 +591,14 @@ impl<'a> Morph<'a> {
                                                 .into(),
                                         );
                                         (mesh, arap, check) = (m, a, c);
+                                    } else {
+                                        apart = Some((a, c));
                                     }
                                 }
                             }
                             // Strokes that still swing move on straight lines.
                             if check.detour > MAX_DETOUR {
-                                if let Some((m, a, c, k)) = straighten(rings.clone()) {
+                                if let Some((m, a, c, k)) = straighten(rings.clone(), apart) {
                                     report.warnings.push(format!(
                                         "{k} stroke(s) move on straight lines: their as-rigid-as-possible path swings (their points do not correspond)"
                                     ));
@@ -646,7 +650,7 @@ impl<'a> Morph<'a> {
                 let clock = Instant::now();
                 let mut check = check_path(&mesh, &arap);
                 if check.detour > MAX_DETOUR {
-                    if let Some((m, a, c, k)) = straighten(mesh.clone()) {
+                    if let Some((m, a, c, k)) = straighten(mesh.clone(), None) {
                         report.warnings.push(format!(
                             "{k} contour(s) move on straight lines: their as-rigid-as-possible path swings"
                         ));

@@ -196,13 +196,23 @@ fn unfold(mesh: &Mesh, check: &PathCheck) -> Option<(Mesh, Interpolator, PathChe
 /// move on straight lines (as [`Interpolator`] moves vertices in no triangle), and the rest
 /// is solved again, up to three rounds. Returns the mesh, its interpolator and check, and how
 /// many rings move straight; `None` if a ring still swings or nothing could be solved.
-pub(super) fn straighten(mut mesh: Mesh) -> Option<(Mesh, Interpolator, PathCheck, usize)> {
+/// `solved`, when given, is `mesh` already solved and checked (the first round's).
+pub(super) fn straighten(
+    mut mesh: Mesh,
+    mut solved: Option<(Interpolator, PathCheck)>,
+) -> Option<(Mesh, Interpolator, PathCheck, usize)> {
     let rings = mesh.rings.len().saturating_sub(1);
     let ring_of = |v: u32, rings: &[usize]| rings.partition_point(|&s| s <= v as usize) - 1;
     let mut straight = vec![false; rings];
     for _ in 0..3 {
-        let arap = Interpolator::new(&mesh.source, &mesh.target, &mesh.tris).ok()?;
-        let check = check_path(&mesh, &arap);
+        let (arap, check) = match solved.take() {
+            Some(s) => s,
+            None => {
+                let arap = Interpolator::new(&mesh.source, &mesh.target, &mesh.tris).ok()?;
+                let check = check_path(&mesh, &arap);
+                (arap, check)
+            }
+        };
         if check.detour <= MAX_DETOUR {
             let k = straight.iter().filter(|&&s| s).count();
             return Some((mesh, arap, check, k));
