@@ -163,7 +163,7 @@ pub fn decomposition_sheet(
         );
         if let Some(o) = &r.outline {
             let mut d = String::new();
-            for c in &o.contours {
+            for c in o.contours() {
                 d.push('M');
                 d.push_str(&poly_points(c, ox, oy));
                 d.push('Z');

@@ -806,7 +806,10 @@ mod tests {
                 whole += (rx0 >= x0 && rx1 <= x0 + w && ry0 >= y0 && ry1 <= y0 + h) as usize;
             }
         }
-        assert!(skipped > 10_000 && whole > 20, "{skipped} runs passed over, {whole} rings whole");
+        assert!(
+            skipped > 10_000 && whole > 20,
+            "{skipped} runs passed over, {whole} rings whole"
+        );
     }
 
     /// Clipping to a triangle gives the area `overlap_area` gives (to 1e-5 of the triangle's:

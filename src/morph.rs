@@ -633,7 +633,7 @@ impl<'a> Morph<'a> {
             }
         }
         let clock = Instant::now();
-        let result = generic_mesh(&os.contours, &ot.contours)
+        let result = generic_mesh(os.contours(), ot.contours())
             .map_err(|e| e.to_string())
             .and_then(|mesh| {
                 Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)

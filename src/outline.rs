@@ -13,9 +13,10 @@ pub const FLATTEN_TOLERANCE: f64 = 0.25;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outline {
     /// Simple contours: outer counter-clockwise, holes clockwise.
-    pub contours: Vec<Polygon>,
-    /// Their bounding boxes, for the many area measures of strokes against the glyph.
-    pub boxes: RingBoxes,
+    contours: Vec<Polygon>,
+    /// Their bounding boxes, for the many area measures of strokes against the glyph (made
+    /// with them, which is why neither can be changed alone).
+    boxes: RingBoxes,
 }
 
 impl Outline {
@@ -34,6 +35,16 @@ impl Outline {
     pub fn new(contours: Vec<Polygon>) -> Outline {
         let boxes = RingBoxes::of(&contours);
         Outline { contours, boxes }
+    }
+
+    /// The simple contours: outer counter-clockwise, holes clockwise.
+    pub fn contours(&self) -> &[Polygon] {
+        &self.contours
+    }
+
+    /// The contours' bounding boxes, as [`crate::geometry::rings_within`] reads them.
+    pub fn boxes(&self) -> &RingBoxes {
+        &self.boxes
     }
 
     pub fn is_empty(&self) -> bool {

@@ -85,7 +85,7 @@ fn outside_share(p: &[Point], glyph: &Outline) -> f64 {
     if area <= 0.0 {
         return 1.0;
     }
-    let inside = crate::geometry::overlap_area(p, &glyph.contours, &glyph.boxes);
+    let inside = crate::geometry::overlap_area(p, glyph.contours(), glyph.boxes());
     ((area - inside) / area).max(0.0)
 }
 
@@ -674,10 +674,10 @@ fn register_and_fit(
     take_corners(&mut strokes, outline);
     // The gaps and the IoU come from one measure of the strokes against the glyph; it is made
     // again (the IoU alone) only if a stroke grew.
-    let mut before = cover(&outline.contours, &strokes, true);
+    let mut before = cover(outline.contours(), &strokes, true);
     let moved = relocate_lost(&mut strokes, template, outline, &before, snapper);
     if !moved.is_empty() {
-        before = cover(&outline.contours, &strokes, true);
+        before = cover(outline.contours(), &strokes, true);
         warnings.extend(
             moved
                 .into_iter()
@@ -690,11 +690,11 @@ fn register_and_fit(
     let gaps = Gaps::new(before.gaps);
     let mut fidelity = before.iou;
     if !gaps.is_empty() && fill_gaps(&mut strokes, template, outline, &gaps) {
-        fidelity = cover(&outline.contours, &strokes, false).iou;
+        fidelity = cover(outline.contours(), &strokes, false).iou;
     }
     let retry_iou = fidelity;
     if !gaps.is_empty() && stretch_ends(&mut strokes, template, outline, &gaps) {
-        fidelity = cover(&outline.contours, &strokes, false).iou;
+        fidelity = cover(outline.contours(), &strokes, false).iou;
     }
     let labels = samples.pts.iter().copied().zip(labels).collect();
     lap(3, &mut timings);
@@ -815,7 +815,7 @@ mod tests {
                 .map(|(_, i)| i)
         };
         let claim = |i: usize| if own(i) { Claim::Own } else { Claim::Other };
-        let rings: Vec<&[Point]> = glyph.contours.iter().map(|c| c.as_slice()).collect();
+        let rings: Vec<&[Point]> = glyph.contours().iter().map(|c| c.as_slice()).collect();
         let mut out = carried.clone();
         let stopped = fit_run(
             run,
@@ -834,7 +834,7 @@ mod tests {
     }
 
     fn gaps_of(glyph: &Outline, strokes: &[Polygon]) -> Vec<Vec<Polygon>> {
-        cover(&glyph.contours, strokes, true).gaps
+        cover(glyph.contours(), strokes, true).gaps
     }
 
     /// The moment map carries one covariance exactly onto the other, keeps orientation, and is
@@ -923,13 +923,13 @@ mod tests {
         let template = template_of(&[bar.clone(), off.clone()]);
         let mut strokes = vec![bar.clone(), off.clone()];
         let snapper = Snapper::new(&glyph);
-        let before = cover(&glyph.contours, &strokes, true);
+        let before = cover(glyph.contours(), &strokes, true);
         let moved = relocate_lost(&mut strokes, &template, &glyph, &before, &snapper);
         assert_eq!(moved, vec![1]);
         assert_eq!(strokes[0], bar, "the bar lies inside the glyph");
         assert_eq!(strokes[1].len(), off.len());
         assert!(is_simple(&strokes[1]) && signed_area(&strokes[1]) > 0.0);
-        let after = iou(&strokes, &glyph.contours);
+        let after = iou(&strokes, glyph.contours());
         assert!(
             before.iou < 0.85 && after > 0.97,
             "IoU {} -> {after}",
@@ -940,7 +940,7 @@ mod tests {
         let far: Polygon = off.iter().map(|p| *p + Vec2::new(400.0, 0.0)).collect();
         let mut strokes = vec![bar.clone(), dot.clone(), far.clone()];
         let template = template_of(&[bar.clone(), dot.clone(), far.clone()]);
-        let before = cover(&glyph.contours, &strokes, true);
+        let before = cover(glyph.contours(), &strokes, true);
         assert!(relocate_lost(&mut strokes, &template, &glyph, &before, &snapper).is_empty());
         assert_eq!(strokes[2], far);
     }
@@ -957,10 +957,10 @@ mod tests {
         let short = crate::geometry::resample_closed(&square(0.0, 130.0, 80.0, 170.0), 10.0);
         let template = template_of(&[vertical.clone(), short.clone()]);
         let mut strokes = vec![vertical.clone(), short.clone()];
-        let before = iou(&strokes, &glyph.contours);
+        let before = iou(&strokes, glyph.contours());
         let gaps = Gaps::new(gaps_of(&glyph, &strokes));
         assert!(fill_gaps(&mut strokes, &template, &glyph, &gaps));
-        let after = iou(&strokes, &glyph.contours);
+        let after = iou(&strokes, glyph.contours());
         assert_eq!(strokes[1].len(), short.len());
         assert!(is_simple(&strokes[1]));
         assert_eq!(
@@ -994,11 +994,11 @@ mod tests {
         short.extend(side(170.0, &mut (0..=8).rev()));
         let template = template_of(&[vertical.clone(), short.clone()]);
         let mut strokes = vec![vertical.clone(), short.clone()];
-        let before = iou(&strokes, &glyph.contours);
+        let before = iou(&strokes, glyph.contours());
         let gaps = Gaps::new(gaps_of(&glyph, &strokes));
         assert!(!fill_gaps(&mut strokes, &template, &glyph, &gaps));
         assert!(stretch_ends(&mut strokes, &template, &glyph, &gaps));
-        let after = iou(&strokes, &glyph.contours);
+        let after = iou(&strokes, glyph.contours());
         assert!(before < 0.96 && after > 0.995, "IoU {before} -> {after}");
         let end = &strokes[1];
         assert_eq!(end.len(), short.len());
@@ -1043,7 +1043,7 @@ mod tests {
         .to_vec();
         let bar = square(0.0, 0.0, 200.0, 40.0);
         let mut strokes = vec![chord.clone(), bar.clone()];
-        let outside = |s: &[Polygon]| cover(&glyph.contours, s, false).outside;
+        let outside = |s: &[Polygon]| cover(glyph.contours(), s, false).outside;
         assert!(
             (outside(&strokes) - 200.0).abs() < 1e-3,
             "outside {}",
@@ -1184,7 +1184,7 @@ mod tests {
     fn a_stroke_joined_at_its_end_is_fitted_along_its_stretch_of_outline() {
         let bar = square(0.0, 0.0, 100.0, 40.0);
         let glyph = glyph_of(&[bar.clone(), square(90.0, -100.0, 130.0, 140.0)]);
-        assert_eq!(glyph.contours.len(), 1);
+        assert_eq!(glyph.contours().len(), 1);
         // Carried thinner and shorter than the glyph draws it, visible all round, with a key
         // point every third vertex, the first one on the bottom edge.
         let carried = crate::geometry::resample_closed(&square(12.0, 6.0, 100.0, 34.0), 10.0);
@@ -1275,8 +1275,8 @@ mod tests {
         let (pinned, freed) = (fit(&[]), fit(&ends));
         assert!(is_simple(&pinned) && is_simple(&freed));
         let (a, b) = (
-            iou(std::slice::from_ref(&pinned), &glyph.contours),
-            iou(std::slice::from_ref(&freed), &glyph.contours),
+            iou(std::slice::from_ref(&pinned), glyph.contours()),
+            iou(std::slice::from_ref(&freed), glyph.contours()),
         );
         assert!(b > a + 0.015, "IoU pinned {a:.4}, freed {b:.4}");
         assert!(
@@ -1362,9 +1362,9 @@ mod tests {
         let mut strokes = vec![cut.clone()];
         take_corners(&mut strokes, &glyph);
         assert_eq!(strokes[0].len(), cut.len(), "the vertex count is kept");
-        let v = iou(&strokes, &glyph.contours);
+        let v = iou(&strokes, glyph.contours());
         assert!(v > 0.999, "every corner taken: IoU {v}");
-        assert!(iou(&[cut], &glyph.contours) < 0.99);
+        assert!(iou(&[cut], glyph.contours()) < 0.99);
 
         // A stroke far from the corner it does not cover leaves it.
         let glyph = Outline::new(vec![square(0.0, 0.0, 400.0, 100.0)]);

@@ -19,7 +19,7 @@ const CORNER_REACH: f64 = 60.0;
 fn sharp_corners(outline: &Outline) -> Vec<(Point, bool, Point)> {
     let cos = CORNER_TURN.to_radians().cos();
     let mut corners = Vec::new();
-    for c in &outline.contours {
+    for c in outline.contours() {
         let n = c.len();
         if n < 3 {
             continue;
@@ -107,8 +107,8 @@ fn local_outline(
     }
     let (x0, y0, x1, y1) = crate::geometry::bbox(&around);
     crate::geometry::rings_within(
-        &outline.contours,
-        &outline.boxes,
+        outline.contours(),
+        outline.boxes(),
         (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0),
     )
 }
@@ -356,7 +356,7 @@ pub(super) fn stretch_ends(
     // than of its outside, against `before`.
     let closer = |before: &[Point], after: &[Point]| {
         let inside =
-            |p: &[Point]| crate::geometry::overlap_area(p, &outline.contours, &outline.boxes);
+            |p: &[Point]| crate::geometry::overlap_area(p, outline.contours(), outline.boxes());
         let a1 = signed_area(after);
         let i1 = inside(after);
         if a1 <= 0.0 || a1 - i1 > GROWN_OUTSIDE * a1 {
@@ -660,7 +660,7 @@ pub(super) fn relocate_lost(
                     continue;
                 };
                 let old = std::mem::replace(&mut strokes[s], poly);
-                let v = cover(&outline.contours, strokes, false).iou;
+                let v = cover(outline.contours(), strokes, false).iou;
                 let poly = std::mem::replace(&mut strokes[s], old);
                 if v > best.as_ref().map_or(iou, |b| b.0) {
                     best = Some((v, poly));

@@ -606,7 +606,7 @@ pub(super) fn sweep(
             }
             let u = (p - m) / d;
             let hit = if vis && glyph.winding(m) != 0 {
-                ray_to_boundary(&outline.contours, m, u)
+                ray_to_boundary(outline.contours(), m, u)
             } else {
                 None
             };

@@ -24,7 +24,7 @@ impl Samples {
             arc: Vec::new(),
             rings: Vec::new(),
         };
-        for (ci, c) in outline.contours.iter().enumerate() {
+        for (ci, c) in outline.contours().iter().enumerate() {
             let ring = resample_closed(c, SAMPLE_STEP);
             let n = ring.len();
             let start = s.pts.len();
@@ -447,7 +447,7 @@ impl Snapper {
     pub(super) fn new(outline: &Outline) -> Snapper {
         let samples = Samples::new(outline);
         let grid = SampleGrid::new(&samples, 16.0);
-        let rings: Vec<&[Point]> = outline.contours.iter().map(|c| c.as_slice()).collect();
+        let rings: Vec<&[Point]> = outline.contours().iter().map(|c| c.as_slice()).collect();
         // Whether a point is inside the glyph is asked for every stroke vertex, several times.
         let glyph = Banded::new(&rings, 8.0);
         Snapper {
