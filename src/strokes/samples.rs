@@ -168,8 +168,11 @@ pub(super) fn along_own(
     for k in 0..n {
         let (a, b) = (poly[k], poly[(k + 1) % n]);
         let edge = kurbo::Line::new(a, b);
-        let r = (b - a).hypot() / 2.0 + ON_OUTLINE;
-        grid.within(a.midpoint(b), r, |i| {
+        // Every sample within ON_OUTLINE of the edge lies in its box widened by that much
+        // (for an edge along an axis, a far narrower box than the square round its middle).
+        let lo = Point::new(a.x.min(b.x) - ON_OUTLINE, a.y.min(b.y) - ON_OUTLINE);
+        let hi = Point::new(a.x.max(b.x) + ON_OUTLINE, a.y.max(b.y) + ON_OUTLINE);
+        grid.in_box(lo, hi, |i| {
             if !on[i]
                 && labels[i] == Some(own)
                 && kurbo::ParamCurveNearest::nearest(&edge, samples.pts[i], 1e-9).distance_sq
@@ -488,11 +491,20 @@ impl SampleGrid {
 
     /// Calls `f` with every sample in the cells within `r` of `p` (a superset of the samples
     /// within `r`).
-    pub(super) fn within(&self, p: Point, r: f64, mut f: impl FnMut(usize)) {
+    pub(super) fn within(&self, p: Point, r: f64, f: impl FnMut(usize)) {
+        self.in_box(
+            Point::new(p.x - r, p.y - r),
+            Point::new(p.x + r, p.y + r),
+            f,
+        );
+    }
+
+    /// Calls `f` with every sample in the cells that the box from `lo` to `hi` meets (a
+    /// superset of the samples in the box).
+    pub(super) fn in_box(&self, lo: Point, hi: Point, mut f: impl FnMut(usize)) {
         if self.0.is_empty() {
             return;
         }
-        let (lo, hi) = (Point::new(p.x - r, p.y - r), Point::new(p.x + r, p.y + r));
         self.0.in_box(lo, hi, |&i| f(i as usize));
     }
 
