@@ -342,7 +342,7 @@ const CLIP_RUN: usize = 8;
 /// The bounding boxes of a region's rings and of each run of [`CLIP_RUN`] edges of them, which
 /// [`rings_within`] reads to pass over the parts of a ring far from its window: made once for a
 /// region measured in many small windows (a glyph's outline, measured stroke by stroke).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RingBoxes {
     rings: Vec<RunBoxes>,
 }

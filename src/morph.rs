@@ -592,13 +592,17 @@ impl<'a> Morph<'a> {
                                         );
                                         (mesh, arap, check) = (m, a, c);
                                     } else {
-                                        apart = Some((a, c));
+                                        apart = Some((m, a, c));
                                     }
                                 }
                             }
                             // Strokes that still swing move on straight lines.
                             if check.detour > MAX_DETOUR {
-                                if let Some((m, a, c, k)) = straighten(rings.clone(), apart) {
+                                let (unlinked, solved) = match apart {
+                                    Some((m, a, c)) => (m, Some((a, c))),
+                                    None => (rings.clone(), None),
+                                };
+                                if let Some((m, a, c, k)) = straighten(unlinked, solved) {
                                     report.warnings.push(format!(
                                         "{k} stroke(s) move on straight lines: their as-rigid-as-possible path swings (their points do not correspond)"
                                     ));

@@ -42,9 +42,16 @@ impl Outline {
         &self.contours
     }
 
-    /// The contours' bounding boxes, as [`crate::geometry::rings_within`] reads them.
-    pub fn boxes(&self) -> &RingBoxes {
-        &self.boxes
+    /// The area of the polygon `p` inside the glyph ([`crate::geometry::overlap_area`], over
+    /// the contours' run boxes).
+    pub fn overlap_area(&self, p: &[Point]) -> f64 {
+        crate::geometry::overlap_area(p, &self.contours, &self.boxes)
+    }
+
+    /// The contours clipped to the box `window`, every winding number inside it kept
+    /// ([`crate::geometry::rings_within`], over the contours' run boxes).
+    pub fn within(&self, window: (f64, f64, f64, f64)) -> Vec<Polygon> {
+        crate::geometry::rings_within(&self.contours, &self.boxes, window)
     }
 
     pub fn is_empty(&self) -> bool {

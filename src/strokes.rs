@@ -85,7 +85,7 @@ fn outside_share(p: &[Point], glyph: &Outline) -> f64 {
     if area <= 0.0 {
         return 1.0;
     }
-    let inside = crate::geometry::overlap_area(p, glyph.contours(), glyph.boxes());
+    let inside = glyph.overlap_area(p);
     ((area - inside) / area).max(0.0)
 }
 

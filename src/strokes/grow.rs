@@ -106,11 +106,7 @@ fn local_outline(
         around.extend([poly[(v + n - 1) % n], poly[v], poly[(v + 1) % n]]);
     }
     let (x0, y0, x1, y1) = crate::geometry::bbox(&around);
-    crate::geometry::rings_within(
-        outline.contours(),
-        outline.boxes(),
-        (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0),
-    )
+    outline.within((x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0))
 }
 
 /// The glyph's sharp corners are made the strokes' own. A convex corner that no stroke covers
@@ -355,8 +351,7 @@ pub(super) fn stretch_ends(
     // The stretched stroke `after` has little outside the glyph, and gains more of the glyph
     // than of its outside, against `before`.
     let closer = |before: &[Point], after: &[Point]| {
-        let inside =
-            |p: &[Point]| crate::geometry::overlap_area(p, outline.contours(), outline.boxes());
+        let inside = |p: &[Point]| outline.overlap_area(p);
         let a1 = signed_area(after);
         let i1 = inside(after);
         if a1 <= 0.0 || a1 - i1 > GROWN_OUTSIDE * a1 {
