@@ -33,12 +33,63 @@ fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
 }
 
 /// Whether a closed polygon has no two non-adjacent edges that touch or cross, and no repeated
-/// points. The edges are swept in order of their left ends, so only pairs whose x-ranges
-/// overlap are tested (about O(n log n) for a stroke, where testing every pair is O(n²)); of
-/// those, pairs whose y-ranges miss are rejected from the edges' stored extents, before their
-/// points are read. The answer does not depend on the order of edges with equal left ends.
+/// points ([`no_edges_meet`] over its edges).
 pub fn is_simple(poly: &[Point]) -> bool {
-    /// An edge's extent and its first vertex.
+    let n = poly.len();
+    if n < 3 {
+        return false;
+    }
+    let edge = |i: usize| (poly[i], poly[if i + 1 == n { 0 } else { i + 1 }]);
+    let neighbours = |lo: usize, hi: usize| hi == lo + 1 || (lo == 0 && hi == n - 1);
+    no_edges_meet(n, edge, neighbours)
+}
+
+/// Whether closed rings are simple and apart: no two edges that are not neighbours in one ring
+/// touch or cross, whether of one ring or of two, and no point repeats ([`no_edges_meet`] over
+/// the rings' edges, numbered ring after ring). What a triangulation that adds no points
+/// needs of its constraints.
+pub fn rings_simple(rings: &[&[Point]]) -> bool {
+    if rings.iter().any(|r| r.len() < 3) {
+        return false;
+    }
+    // Edge k's ring, by the rings' first edges.
+    let starts: Vec<usize> = rings
+        .iter()
+        .scan(0, |at, r| {
+            let s = *at;
+            *at += r.len();
+            Some(s)
+        })
+        .collect();
+    let total = starts
+        .last()
+        .map_or(0, |s| s + rings[rings.len() - 1].len());
+    let ring_of = |k: usize| starts.partition_point(|&s| s <= k) - 1;
+    let edge = |k: usize| {
+        let r = ring_of(k);
+        let (ring, i) = (rings[r], k - starts[r]);
+        (ring[i], ring[if i + 1 == ring.len() { 0 } else { i + 1 }])
+    };
+    let neighbours = |lo: usize, hi: usize| {
+        let r = ring_of(lo);
+        let (first, last) = (starts[r], starts[r] + rings[r].len() - 1);
+        hi <= last && (hi == lo + 1 || (lo == first && hi == last))
+    };
+    no_edges_meet(total, edge, neighbours)
+}
+
+/// Whether no two of `n` edges (`edge(i)`, none of zero length) touch or cross, except pairs
+/// that `neighbours(lo, hi)` (lo < hi) says share a vertex by construction. The edges are swept
+/// in order of their left ends, so only pairs whose x-ranges overlap are tested (about
+/// O(n log n) for a stroke, where testing every pair is O(n²)); of those, pairs whose y-ranges
+/// miss are rejected from the edges' stored extents, before their points are read. The answer
+/// does not depend on the order of edges with equal left ends.
+fn no_edges_meet(
+    n: usize,
+    edge: impl Fn(usize) -> (Point, Point),
+    neighbours: impl Fn(usize, usize) -> bool,
+) -> bool {
+    /// An edge's extent and its index.
     struct Extent {
         x0: f64,
         x1: f64,
@@ -46,11 +97,6 @@ pub fn is_simple(poly: &[Point]) -> bool {
         y1: f64,
         i: usize,
     }
-    let n = poly.len();
-    if n < 3 {
-        return false;
-    }
-    let edge = |i: usize| (poly[i], poly[if i + 1 == n { 0 } else { i + 1 }]);
     let mut order: Vec<Extent> = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = edge(i);
@@ -78,8 +124,7 @@ pub fn is_simple(poly: &[Point]) -> bool {
             if f.y0 > e.y1 || f.y1 < e.y0 {
                 continue;
             }
-            let (lo, hi) = (e.i.min(f.i), e.i.max(f.i));
-            if hi == lo + 1 || (lo == 0 && hi == n - 1) {
+            if neighbours(e.i.min(f.i), e.i.max(f.i)) {
                 continue;
             }
             let (c, d) = edge(f.i);
@@ -190,6 +235,54 @@ mod tests {
             }
             let expected = every_pair(&poly);
             assert_eq!(is_simple(&poly), expected, "{poly:?}");
+            expected
+        });
+    }
+
+    /// Across rings too: the sweep over several rings finds a meeting exactly where testing
+    /// every pair of edges does (a pair of one ring's neighbours excepted), on two rings with a
+    /// vertex moved at random, so that they cross, touch, nest or lie apart.
+    #[test]
+    fn rings_meet_where_some_pair_of_edges_does() {
+        let every_pair = |rings: &[Vec<Point>]| {
+            let edges: Vec<(usize, usize, Point, Point)> = rings
+                .iter()
+                .enumerate()
+                .flat_map(|(r, ring)| {
+                    let n = ring.len();
+                    (0..n).map(move |i| (r, i, ring[i], ring[(i + 1) % n]))
+                })
+                .collect();
+            edges.iter().all(|e| e.2 != e.3)
+                && edges.iter().enumerate().all(|(k, e)| {
+                    edges[k + 1..].iter().all(|f| {
+                        let n = rings[e.0].len();
+                        let neighbours =
+                            e.0 == f.0 && (f.1 == e.1 + 1 || (e.1 == 0 && f.1 == n - 1));
+                        neighbours || !segments_meet(e.2, e.3, f.2, f.3)
+                    })
+                })
+        };
+        let ring = |cx: f64, r: f64| -> Vec<Point> {
+            (0..12)
+                .map(|k| {
+                    let a = k as f64 / 12.0 * std::f64::consts::TAU;
+                    Point::new((cx + r * a.cos()).round(), (r * 0.7 * a.sin()).round())
+                })
+                .collect()
+        };
+        let mut next = numbers(13);
+        let mut rand = || next() as usize;
+        both_outcomes(3000, |k| {
+            let mut rings = vec![ring(0.0, 100.0), ring([0.0, 60.0, 230.0][k % 3], 40.0)];
+            let (r, v) = (rand() % 2, rand() % 12);
+            rings[r][v] = Point::new(
+                (rand() % 15) as f64 * 20.0 - 120.0,
+                (rand() % 9) as f64 * 20.0 - 80.0,
+            );
+            let expected = every_pair(&rings);
+            let refs: Vec<&[Point]> = rings.iter().map(|r| r.as_slice()).collect();
+            assert_eq!(rings_simple(&refs), expected, "{rings:?}");
             expected
         });
     }

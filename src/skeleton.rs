@@ -8,7 +8,7 @@
 //! (spurs made by the outline's corners) are pruned when shorter than the stroke width there.
 
 use crate::outline::Outline;
-use crate::triangulate::triangulate_rings;
+use crate::triangulate::{triangulate_on_grid, triangulate_rings};
 use kurbo::{Point, Vec2};
 use rustc_hash::FxHashSet as HashSet;
 
@@ -17,6 +17,8 @@ use rustc_hash::FxHashSet as HashSet;
 /// WenQuanYi 0.9789 → 0.9788 (p5 0.9159 → 0.9205), SungtiL 0.9578 → 0.9576, FandolHei 0.9784 →
 /// 0.9780; synthetic strong 91.80 → 92.13 %.
 pub const OUTLINE_STEP: f64 = 8.0;
+/// The grid the resampled outline is snapped to, points per template unit.
+const GRID: f64 = 64.0;
 /// Spacing of the returned skeleton points.
 pub const SKELETON_STEP: f64 = 10.0;
 
@@ -51,7 +53,7 @@ fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
         .map(|r| {
             let mut r: Vec<Point> = r
                 .into_iter()
-                .map(|p| Point::new((p.x * 64.0).round() / 64.0, (p.y * 64.0).round() / 64.0))
+                .map(|p| Point::new((p.x * GRID).round() / GRID, (p.y * GRID).round() / GRID))
                 .collect();
             r.dedup();
             while r.len() > 1 && r.first() == r.last() {
@@ -63,7 +65,12 @@ fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
         .collect();
     let refs: Vec<&[Point]> = rings.iter().map(|r| r.as_slice()).collect();
     let pts: Vec<Point> = rings.iter().flatten().copied().collect();
-    let tris = triangulate_rings(&refs).ok()?;
+    // The grid's triangulation refuses rings that touch (spade splits the constraint there)
+    // and slits that resampling has flattened (it would leave flat triangles); spade takes
+    // those, for the one glyph in a thousand that has them.
+    let tris = triangulate_on_grid(&refs, GRID)
+        .or_else(|_| triangulate_rings(&refs))
+        .ok()?;
     Some(chordal_axis(&pts, &tris))
 }
 

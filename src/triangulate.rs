@@ -182,6 +182,97 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
     Ok(tris)
 }
 
+/// [`triangulate_rings`] for rings whose points lie on a grid of `1 / scale` units, as the
+/// skeleton's resampled outline does: the same triangles where the constrained Delaunay
+/// triangulation is unique (where four points share a circle, either diagonal is Delaunay and
+/// the two may choose differently), made by i_triangle on the grid's integers, several times
+/// faster than spade. The rings must be simple and apart ([`crate::simple::rings_simple`],
+/// checked here), outer rings counter-clockwise and holes clockwise (a union's contours); the
+/// result is checked against both, so a ring the other way gives an error, never a wrong mesh.
+///
+/// Measured on the first 1500 GB2312 hanzi of AR PL SungtiL GB (1.73 M points): 1.53 s with
+/// spade, 0.39–0.48 s here; every triangulation of both is Delaunay (no edge that is not a
+/// constraint has a point inside its triangles' circles, exact integer test), and 69 glyphs'
+/// differ in the diagonals of cocircular points (WenQuanYi Micro Hei: 875, with its many
+/// exact rectangles).
+pub fn triangulate_on_grid(
+    rings: &[&[Point]],
+    scale: f64,
+) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    use i_triangle::i_overlay::i_float::int::point::IntPoint;
+    use i_triangle::int::unchecked::IntUncheckedTriangulatable;
+    // Within i_overlay's range for i32 (±2³⁰) with room to spare; the skeleton's points are
+    // a thousand units or so from the origin, 64 to the unit.
+    const LIMIT: f64 = (1u32 << 28) as f64;
+    let mut index = rustc_hash::FxHashMap::default();
+    let mut contours: Vec<Vec<IntPoint<i32>>> = Vec::with_capacity(rings.len());
+    for ring in rings {
+        let mut c = Vec::with_capacity(ring.len());
+        for p in ring.iter() {
+            let (x, y) = (p.x * scale, p.y * scale);
+            if !(x.abs() <= LIMIT && y.abs() <= LIMIT) || x != x.round() || y != y.round() {
+                return Err(TriangulateError::BadPoint);
+            }
+            let q = IntPoint::new(x as i32, y as i32);
+            if index.insert((q.x, q.y), index.len() as u32).is_some() {
+                return Err(TriangulateError::Duplicate);
+            }
+            c.push(q);
+        }
+        contours.push(c);
+    }
+    if !crate::simple::rings_simple(rings) {
+        return Err(TriangulateError::Crossing);
+    }
+    // One shape of every ring: the sweep fills by the rings' orientation, so which outer ring
+    // a hole lies in need not be known.
+    let raw = vec![contours]
+        .uncheck_triangulate()
+        .into_delaunay()
+        .into_raw();
+    let points = raw.points();
+    let corners: Vec<u32> = raw.triangle_indices();
+    let mut tris = Vec::with_capacity(corners.len() / 3);
+    // Twice the signed areas, exact in integers: every triangle counter-clockwise, together
+    // the rings' area, and as many as a triangulation of them without added points has
+    // (n − 2 for each outer ring, n + 2 for each hole).
+    let twice = |a: IntPoint<i32>, b: IntPoint<i32>, c: IntPoint<i32>| {
+        (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
+            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)
+    };
+    let mut covered = 0i64;
+    for t in corners.chunks_exact(3) {
+        let [a, b, c] = [0, 1, 2].map(|k| points[t[k] as usize]);
+        let area = twice(a, b, c);
+        if area <= 0 {
+            return Err(TriangulateError::Crossing);
+        }
+        covered += area;
+        let at = |p: IntPoint<i32>| index.get(&(p.x, p.y)).copied();
+        match (at(a), at(b), at(c)) {
+            (Some(a), Some(b), Some(c)) => tris.push([a, b, c]),
+            _ => return Err(TriangulateError::Crossing),
+        }
+    }
+    let (mut enclosed, mut expected) = (0i64, 0i64);
+    for ring in rings {
+        let n = ring.len();
+        let a: i64 = (0..n)
+            .map(|i| {
+                let (p, q) = (ring[i], ring[(i + 1) % n]);
+                let [px, py, qx, qy] = [p.x, p.y, q.x, q.y].map(|v| (v * scale) as i64);
+                px * qy - qx * py
+            })
+            .sum();
+        enclosed += a;
+        expected += n as i64 + if a > 0 { -2 } else { 2 };
+    }
+    if covered != enclosed || tris.len() as i64 != expected {
+        return Err(TriangulateError::Crossing);
+    }
+    Ok(tris)
+}
+
 /// Triangulates one simple polygon.
 pub fn triangulate_polygon(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateError> {
     triangulate_rings(&[poly])
@@ -205,7 +296,7 @@ pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::signed_area;
+    use crate::geometry::{signed_area, Polygon};
 
     /// The banded rings give the winding number the plain count gives, at random points and at
     /// points level with vertices and band edges (where the half-open rule decides), inside,
@@ -292,6 +383,102 @@ mod tests {
             .map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]))
             .sum();
         assert!((area - 12.0).abs() < 1e-12);
+    }
+
+    /// Wavy rings on the 1/64 grid: an outer ring round (cx, cy) with a hole in it, and an
+    /// island in the hole, their radii varied at random so that no four points share a circle.
+    fn wavy_rings(next: &mut impl FnMut() -> u64, cx: f64, cy: f64) -> Vec<Polygon> {
+        let mut ring = |r: f64, n: usize, ccw: bool| -> Polygon {
+            let mut p: Polygon = (0..n)
+                .map(|k| {
+                    let a = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = r * (1.0 + 0.06 * (next() % 1000) as f64 / 1000.0);
+                    let q = |v: f64| (v * 64.0).round() / 64.0;
+                    Point::new(q(cx + r * a.cos()), q(cy + r * a.sin()))
+                })
+                .collect();
+            if !ccw {
+                p.reverse();
+            }
+            p
+        };
+        vec![
+            ring(100.0, 90, true),
+            ring(60.0, 50, false),
+            ring(25.0, 20, true),
+        ]
+    }
+
+    fn sorted(tris: &[[u32; 3]]) -> Vec<[u32; 3]> {
+        let mut t: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| {
+                // Rotated to start at the lowest corner, which keeps the orientation.
+                let k = (0..3).min_by_key(|&k| t[k]).unwrap();
+                [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+            })
+            .collect();
+        t.sort_unstable();
+        t
+    }
+
+    /// Where the constrained Delaunay triangulation is unique, the grid's triangulation is
+    /// spade's, triangle for triangle and each counter-clockwise: on shapes of two outer rings
+    /// (one with a hole holding an island) and on the test region.
+    #[test]
+    fn grid_triangulation_is_spades() {
+        let mut next = crate::geometry::numbers(5);
+        for _ in 0..40 {
+            let mut rings = wavy_rings(&mut next, 0.0, 0.0);
+            rings.extend(wavy_rings(&mut next, 300.0, 40.0));
+            let refs: Vec<&[Point]> = rings.iter().map(|r| r.as_slice()).collect();
+            let grid = triangulate_on_grid(&refs, 64.0).unwrap();
+            assert_eq!(sorted(&grid), sorted(&triangulate_rings(&refs).unwrap()));
+        }
+        let region = crate::geometry::test_region();
+        let refs: Vec<&[Point]> = region.iter().map(|r| r.as_slice()).collect();
+        let grid = triangulate_on_grid(&refs, 64.0).unwrap();
+        // The region's rectangles have cocircular corners: the count and the area are the
+        // same, whichever diagonals are chosen.
+        let pts: Vec<Point> = region.iter().flatten().copied().collect();
+        let area = |t: &[u32; 3]| {
+            triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize])
+        };
+        assert_eq!(grid.len(), triangulate_rings(&refs).unwrap().len());
+        assert!(grid.iter().all(|t| area(t) > 0.0));
+        assert_eq!(
+            grid.iter().map(area).sum::<f64>(),
+            100.0 * 90.0 - 40.0 * 30.0 + 20.0 * 40.0
+        );
+    }
+
+    /// What the grid's triangulation cannot take is an error, not a mesh: a point off the
+    /// grid, a repeated point, rings that cross or touch, a hole the wrong way round.
+    #[test]
+    fn grid_triangulation_refuses_what_it_cannot_take() {
+        let mut next = crate::geometry::numbers(9);
+        let rings = wavy_rings(&mut next, 0.0, 0.0);
+        let with = |f: &dyn Fn(&mut Vec<Polygon>)| {
+            let mut r = rings.clone();
+            f(&mut r);
+            let refs: Vec<&[Point]> = r.iter().map(|r| r.as_slice()).collect();
+            triangulate_on_grid(&refs, 64.0)
+        };
+        assert!(with(&|_| ()).is_ok());
+        assert_eq!(
+            with(&|r| r[0][3].x += 1.0 / 128.0),
+            Err(TriangulateError::BadPoint)
+        );
+        assert_eq!(
+            with(&|r| r[2][5] = r[1][7]),
+            Err(TriangulateError::Duplicate)
+        );
+        // The island pushed out through the hole's edge, and the hole turned the wrong way.
+        assert_eq!(
+            with(&|r| r[2][0].x += 50.0),
+            Err(TriangulateError::Crossing)
+        );
+        assert_eq!(with(&|r| r[1].reverse()), Err(TriangulateError::Crossing));
     }
 
     #[test]
