@@ -17,7 +17,7 @@
 
 use crate::geometry::{signed_area, Polygon};
 use crate::template::Template;
-use crate::triangulate::{triangle_area, triangulate_polygon};
+use crate::triangulate::{triangle_area, triangulate_polygon_rounded};
 use kurbo::Point;
 
 /// A triangle whose area is at most this share of its longest edge squared is flat: its
@@ -242,7 +242,7 @@ pub fn compatible_triangulations(a: &[Point], b: &[Point]) -> Vec<Vec<[u32; 3]>>
     let mut out: Vec<Vec<[u32; 3]>> = Vec::new();
     let own = [a, b]
         .into_iter()
-        .filter_map(|p| triangulate_polygon(p).ok());
+        .filter_map(|p| triangulate_polygon_rounded(p).ok());
     // Fattest in both ends, and in both ends and their average: a triangle that is thin or
     // inverted halfway is the one an interpolation flips.
     let mid: Vec<Point> = a.iter().zip(b).map(|(p, q)| p.midpoint(*q)).collect();
@@ -378,7 +378,7 @@ fn compatible(a: &[Point], b: &[Point]) -> Result<Vec<[u32; 3]>, Vec<Vec<[u32; 3
     // not fit both.
     let mut own = Vec::new();
     for p in [a, b] {
-        if let Ok(tris) = triangulate_polygon(p) {
+        if let Ok(tris) = triangulate_polygon_rounded(p) {
             if !mirrored && tris.iter().all(|t| valid_in(a, b, t)) {
                 return Ok(tris);
             }

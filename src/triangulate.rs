@@ -278,6 +278,41 @@ pub fn triangulate_polygon(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateE
     triangulate_rings(&[poly])
 }
 
+/// [`triangulate_polygon`] made on the polygon's points rounded to 1/1024 of a unit
+/// ([`triangulate_on_grid`]), for the mesh, which triangulates every stroke of every glyph of
+/// both fonts: the triangles of the rounded polygon, numbered as its points, counter-clockwise
+/// whichever way the polygon runs. Where rounding makes two points one or the polygon
+/// cross itself, or the grid cannot take it, spade triangulates the polygon as it is. A
+/// triangle of the rounded polygon may be flat or turned in the polygon itself, where three
+/// points are within a thousandth of a unit of a line; the mesh tests every triangle it uses
+/// in both fonts' shapes.
+pub fn triangulate_polygon_rounded(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    const SCALE: f64 = 1024.0;
+    let n = poly.len();
+    let mut snapped: Vec<Point> = poly
+        .iter()
+        .map(|p| Point::new((p.x * SCALE).round() / SCALE, (p.y * SCALE).round() / SCALE))
+        .collect();
+    // The grid takes an outer ring counter-clockwise; a clockwise polygon is read backwards
+    // and its corners numbered back.
+    let backwards = crate::geometry::signed_area(&snapped) < 0.0;
+    if backwards {
+        snapped.reverse();
+    }
+    match triangulate_on_grid(&[&snapped], SCALE) {
+        Ok(mut tris) => {
+            if backwards {
+                for t in &mut tris {
+                    *t = t.map(|v| (n - 1) as u32 - v);
+                    // Still counter-clockwise: renumbering moves no point.
+                }
+            }
+            Ok(tris)
+        }
+        Err(_) => triangulate_polygon(poly),
+    }
+}
+
 /// Signed area of triangle `abc` (positive when counter-clockwise).
 pub fn triangle_area(a: Point, b: Point, c: Point) -> f64 {
     0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y))
@@ -296,7 +331,7 @@ pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{signed_area, Polygon};
+    use crate::geometry::{rect, signed_area, Polygon};
 
     /// The banded rings give the winding number the plain count gives, at random points and at
     /// points level with vertices and band edges (where the half-open rule decides), inside,
@@ -479,6 +514,51 @@ mod tests {
             Err(TriangulateError::Crossing)
         );
         assert_eq!(with(&|r| r[1].reverse()), Err(TriangulateError::Crossing));
+    }
+
+    /// The mesh's rounded triangulation is spade's for polygons off the grid, run either way
+    /// round; where rounding would merge two points, it is spade's on the polygon as it is.
+    #[test]
+    fn rounded_triangulation_is_spades_either_way_round() {
+        let mut next = crate::geometry::numbers(3);
+        let mut rand = || next() as f64 / (1u64 << 31) as f64;
+        for k in 0..60 {
+            let n = 8 + k % 40;
+            let mut poly: Polygon = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 50.0 + 30.0 * rand();
+                    Point::new(r * a.cos() + rand() * 1e-3, 0.4 * r * a.sin())
+                })
+                .collect();
+            if k % 2 == 1 {
+                poly.reverse();
+            }
+            let rounded = triangulate_polygon_rounded(&poly).unwrap();
+            assert_eq!(
+                sorted(&rounded),
+                sorted(&triangulate_polygon(&poly).unwrap())
+            );
+        }
+        let mut close = rect(0.0, 0.0, 40.0, 10.0);
+        close.insert(1, Point::new(1e-5, 0.0));
+        let snapped: Polygon = close
+            .iter()
+            .map(|p| {
+                Point::new(
+                    (p.x * 1024.0).round() / 1024.0,
+                    (p.y * 1024.0).round() / 1024.0,
+                )
+            })
+            .collect();
+        assert_eq!(
+            triangulate_on_grid(&[&snapped], 1024.0),
+            Err(TriangulateError::Duplicate)
+        );
+        assert_eq!(
+            sorted(&triangulate_polygon_rounded(&close).unwrap()),
+            sorted(&triangulate_polygon(&close).unwrap())
+        );
     }
 
     #[test]
