@@ -236,11 +236,12 @@ pub fn triangulate_on_grid(
     // Twice the signed areas, exact in integers: every triangle counter-clockwise, together
     // the rings' area, and as many as a triangulation of them without added points has
     // (n − 2 for each outer ring, n + 2 for each hole).
+    // A product of two coordinates within the limit fits an i64; their sums are kept in i128.
     let twice = |a: IntPoint<i32>, b: IntPoint<i32>, c: IntPoint<i32>| {
-        (b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
-            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)
+        ((b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
+            - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)) as i128
     };
-    let mut covered = 0i64;
+    let mut covered = 0i128;
     for t in corners.chunks_exact(3) {
         let [a, b, c] = [0, 1, 2].map(|k| points[t[k] as usize]);
         let area = twice(a, b, c);
@@ -254,14 +255,14 @@ pub fn triangulate_on_grid(
             _ => return Err(TriangulateError::Crossing),
         }
     }
-    let (mut enclosed, mut expected) = (0i64, 0i64);
+    let (mut enclosed, mut expected) = (0i128, 0i64);
     for ring in rings {
         let n = ring.len();
-        let a: i64 = (0..n)
+        let a: i128 = (0..n)
             .map(|i| {
                 let (p, q) = (ring[i], ring[(i + 1) % n]);
                 let [px, py, qx, qy] = [p.x, p.y, q.x, q.y].map(|v| (v * scale) as i64);
-                px * qy - qx * py
+                (px * qy - qx * py) as i128
             })
             .sum();
         enclosed += a;
