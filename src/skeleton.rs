@@ -8,7 +8,7 @@
 //! (spurs made by the outline's corners) are pruned when shorter than the stroke width there.
 
 use crate::outline::Outline;
-use crate::triangulate::{triangulate_on_grid, triangulate_rings};
+use crate::triangulate::triangulate_rings_rounded;
 use kurbo::{Point, Vec2};
 use rustc_hash::FxHashSet as HashSet;
 
@@ -65,12 +65,8 @@ fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
         .collect();
     let refs: Vec<&[Point]> = rings.iter().map(|r| r.as_slice()).collect();
     let pts: Vec<Point> = rings.iter().flatten().copied().collect();
-    // The grid's triangulation refuses rings that touch (spade splits the constraint there)
-    // and slits that resampling has flattened (it would leave flat triangles); spade takes
-    // those, for the one glyph in a thousand that has them.
-    let tris = triangulate_on_grid(&refs, GRID)
-        .or_else(|_| triangulate_rings(&refs))
-        .ok()?;
+    // On the grid, or by spade for the one glyph in a thousand whose rings the grid refuses.
+    let tris = triangulate_rings_rounded(&refs, GRID).ok()?;
     Some(chordal_axis(&pts, &tris))
 }
 

@@ -3,6 +3,7 @@
 //! concatenated points, counter-clockwise. No points are added, so every vertex of the mesh is a
 //! point whose position is known in both fonts of a morph.
 
+use crate::geometry::{signed_area, Polygon};
 use kurbo::Point;
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
@@ -206,6 +207,11 @@ pub fn triangulate_on_grid(
     const LIMIT: f64 = (1u32 << 28) as f64;
     let mut index = rustc_hash::FxHashMap::default();
     let mut contours: Vec<Vec<IntPoint<i32>>> = Vec::with_capacity(rings.len());
+    // Twice the rings' signed area, exact in integers (a product of two coordinates within
+    // the limit fits an i64, their sums are kept in i128), and the number of triangles a
+    // triangulation of them without added points has: n − 2 for each outer ring, n + 2 for
+    // each hole.
+    let (mut enclosed, mut expected) = (0i128, 0i64);
     for ring in rings {
         let mut c = Vec::with_capacity(ring.len());
         for p in ring.iter() {
@@ -219,6 +225,15 @@ pub fn triangulate_on_grid(
             }
             c.push(q);
         }
+        let n = c.len();
+        let area: i128 = (0..n)
+            .map(|i| {
+                let (p, q) = (c[i], c[(i + 1) % n]);
+                (p.x as i64 * q.y as i64 - q.x as i64 * p.y as i64) as i128
+            })
+            .sum();
+        enclosed += area;
+        expected += n as i64 + if area > 0 { -2 } else { 2 };
         contours.push(c);
     }
     if !crate::simple::rings_simple(rings) {
@@ -233,10 +248,7 @@ pub fn triangulate_on_grid(
     let points = raw.points();
     let corners: Vec<u32> = raw.triangle_indices();
     let mut tris = Vec::with_capacity(corners.len() / 3);
-    // Twice the signed areas, exact in integers: every triangle counter-clockwise, together
-    // the rings' area, and as many as a triangulation of them without added points has
-    // (n − 2 for each outer ring, n + 2 for each hole).
-    // A product of two coordinates within the limit fits an i64; their sums are kept in i128.
+    // Every triangle counter-clockwise, together the rings' area, and as many as expected.
     let twice = |a: IntPoint<i32>, b: IntPoint<i32>, c: IntPoint<i32>| {
         ((b.x as i64 - a.x as i64) * (c.y as i64 - a.y as i64)
             - (c.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64)) as i128
@@ -255,19 +267,6 @@ pub fn triangulate_on_grid(
             _ => return Err(TriangulateError::Crossing),
         }
     }
-    let (mut enclosed, mut expected) = (0i128, 0i64);
-    for ring in rings {
-        let n = ring.len();
-        let a: i128 = (0..n)
-            .map(|i| {
-                let (p, q) = (ring[i], ring[(i + 1) % n]);
-                let [px, py, qx, qy] = [p.x, p.y, q.x, q.y].map(|v| (v * scale) as i64);
-                (px * qy - qx * py) as i128
-            })
-            .sum();
-        enclosed += a;
-        expected += n as i64 + if a > 0 { -2 } else { 2 };
-    }
     if covered != enclosed || tris.len() as i64 != expected {
         return Err(TriangulateError::Crossing);
     }
@@ -279,39 +278,55 @@ pub fn triangulate_polygon(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateE
     triangulate_rings(&[poly])
 }
 
-/// [`triangulate_polygon`] made on the polygon's points rounded to 1/1024 of a unit
-/// ([`triangulate_on_grid`]), for the mesh, which triangulates every stroke of every glyph of
-/// both fonts: the triangles of the rounded polygon, numbered as its points, counter-clockwise
-/// whichever way the polygon runs. Where rounding makes two points one or the polygon
-/// cross itself, or the grid cannot take it, spade triangulates the polygon as it is. A
-/// triangle of the rounded polygon may be flat or turned in the polygon itself, where three
-/// points are within a thousandth of a unit of a line; the mesh tests every triangle it uses
-/// in both fonts' shapes.
-pub fn triangulate_polygon_rounded(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateError> {
-    const SCALE: f64 = 1024.0;
-    let n = poly.len();
-    let mut snapped: Vec<Point> = poly
+/// [`triangulate_rings`] made on the rings' points rounded to a grid of `1 / scale` units
+/// ([`triangulate_on_grid`]): the triangles of the rounded rings, numbered as their points,
+/// counter-clockwise. Rings whose areas sum below zero (a clockwise polygon) are read
+/// backwards and their corners numbered back. Where rounding makes two points one or the
+/// rings cross, or the grid cannot take them (rings that touch, where spade splits the
+/// constraint; a slit flattened to a line, which the grid would fill with flat triangles),
+/// spade triangulates the rings as they are. Points already on the grid stay where they are.
+pub fn triangulate_rings_rounded(
+    rings: &[&[Point]],
+    scale: f64,
+) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    let round = |v: f64| (v * scale).round() / scale;
+    let mut snapped: Vec<Polygon> = rings
         .iter()
-        .map(|p| Point::new((p.x * SCALE).round() / SCALE, (p.y * SCALE).round() / SCALE))
+        .map(|r| {
+            r.iter()
+                .map(|p| Point::new(round(p.x), round(p.y)))
+                .collect()
+        })
         .collect();
-    // The grid takes an outer ring counter-clockwise; a clockwise polygon is read backwards
-    // and its corners numbered back.
-    let backwards = crate::geometry::signed_area(&snapped) < 0.0;
+    let backwards = snapped.iter().map(|r| signed_area(r)).sum::<f64>() < 0.0;
     if backwards {
-        snapped.reverse();
+        snapped.iter_mut().for_each(|r| r.reverse());
     }
-    match triangulate_on_grid(&[&snapped], SCALE) {
-        Ok(mut tris) => {
-            if backwards {
-                for t in &mut tris {
-                    *t = t.map(|v| (n - 1) as u32 - v);
-                    // Still counter-clockwise: renumbering moves no point.
-                }
-            }
-            Ok(tris)
+    let refs: Vec<&[Point]> = snapped.iter().map(|r| r.as_slice()).collect();
+    let Ok(mut tris) = triangulate_on_grid(&refs, scale) else {
+        return triangulate_rings(rings);
+    };
+    if backwards {
+        // Point i of a reversed ring of n points starting at s is point s + n − 1 − i of the
+        // ring as given; renumbering moves no point, so the triangles stay counter-clockwise.
+        let mut back = Vec::with_capacity(refs.iter().map(|r| r.len()).sum());
+        for r in &refs {
+            let (s, n) = (back.len() as u32, r.len() as u32);
+            back.extend((0..n).map(|i| s + n - 1 - i));
         }
-        Err(_) => triangulate_polygon(poly),
+        for t in &mut tris {
+            *t = t.map(|v| back[v as usize]);
+        }
     }
+    Ok(tris)
+}
+
+/// [`triangulate_rings_rounded`] of one polygon at 1/1024 of a unit, for the mesh, which
+/// triangulates every stroke of every glyph of both fonts. A triangle of the rounded polygon
+/// may be flat or turned in the polygon itself, where three points are within a thousandth
+/// of a unit of a line; the mesh tests every triangle it uses in both fonts' shapes.
+pub fn triangulate_polygon_rounded(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateError> {
+    triangulate_rings_rounded(&[poly], 1024.0)
 }
 
 /// Signed area of triangle `abc` (positive when counter-clockwise).
@@ -332,7 +347,7 @@ pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{rect, signed_area, Polygon};
+    use crate::geometry::rect;
 
     /// The banded rings give the winding number the plain count gives, at random points and at
     /// points level with vertices and band edges (where the half-open rule decides), inside,
