@@ -106,6 +106,10 @@ struct Scratch {
     active: [Vec<Vec<Active>>; 2],
     near: Vec<(u32, u32)>,
     crossings: Vec<Crossing>,
+    /// The crossings dealt out by edge, before they are swapped into `crossings`.
+    dealt: Vec<Crossing>,
+    /// Where each edge's next crossing goes in `dealt`.
+    cursor: Vec<usize>,
     first: Vec<usize>,
     boxes: Vec<(f64, f64, f64, f64)>,
 }
@@ -124,6 +128,8 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         active,
         near,
         crossings,
+        dealt,
+        cursor,
         first,
         boxes,
     } = scratch;
@@ -273,8 +279,10 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
             list.push(entry);
         }
     }
-    crossings.sort_by(|x, y| x.0.cmp(&y.0).then(x.1.total_cmp(&y.1)));
-    // Each edge's crossings, as a range of `crossings`.
+    // Each edge's crossings, as a range of `crossings`, sorted by their parameter along it
+    // (ties in the order they were found): counted by edge, dealt out in that order, and each
+    // edge's few sorted by insertion, which gives what one stable sort by edge and parameter
+    // gives, in linear time.
     first.clear();
     first.resize(edges.len() + 1, 0);
     for c in crossings.iter() {
@@ -282,6 +290,26 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
     for k in 0..edges.len() {
         first[k + 1] += first[k];
+    }
+    cursor.clear();
+    cursor.extend_from_slice(&first[..edges.len()]);
+    dealt.clear();
+    dealt.extend_from_slice(crossings);
+    for c in crossings.iter() {
+        let at = &mut cursor[c.0 as usize];
+        dealt[*at] = *c;
+        *at += 1;
+    }
+    std::mem::swap(crossings, dealt);
+    for k in 0..edges.len() {
+        let run = &mut crossings[first[k]..first[k + 1]];
+        for a in 1..run.len() {
+            let mut b = a;
+            while b > 0 && run[b - 1].1.total_cmp(&run[b].1).is_gt() {
+                run.swap(b - 1, b);
+                b -= 1;
+            }
+        }
     }
 
     let origin = edges[0].a;
@@ -466,12 +494,20 @@ fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
     let (outer, holes): (Vec<Polygon>, Vec<Polygon>) =
         contours.into_iter().partition(|c| signed_area(c) > 0.0);
     let area: Vec<f64> = outer.iter().map(|c| signed_area(c)).collect();
+    // A contour's winding number is 0 round a point outside its bounding box: the boxes
+    // spare most of the winding counts (a glyph's gaps are many and small).
+    let boxes: Vec<_> = outer.iter().map(crate::geometry::bbox).collect();
     let around: Vec<Option<usize>> = holes
         .iter()
         .map(|c| {
             let probe = c[0].midpoint(c[1 % c.len()]);
             (0..outer.len())
-                .filter(|&o| crate::triangulate::winding(&[&outer[o]], probe) != 0)
+                .filter(|&o| {
+                    let (x0, y0, x1, y1) = boxes[o];
+                    (x0..=x1).contains(&probe.x)
+                        && (y0..=y1).contains(&probe.y)
+                        && crate::triangulate::winding(&[&outer[o]], probe) != 0
+                })
                 .min_by(|&x, &y| area[x].total_cmp(&area[y]))
         })
         .collect();

@@ -228,6 +228,7 @@ fn exp_by(x: f64, coefficients: &[f64]) -> f64 {
 /// What the M-steps need of the responsibilities P (M×N, row m: the posterior of centroid m
 /// for every x_n): P1 (row sums), Pt1 (column sums), the rows of P·X, and the negative
 /// log-likelihood. P itself is not kept.
+#[derive(Default)]
 struct Posterior {
     p1: Vec<f64>,
     pt1: Vec<f64>,
@@ -244,13 +245,37 @@ struct Posterior {
 /// −Σₙ ln(Σₘ exp(·) + c) + N_P·ln σ², all at the σ² the E-step used.
 fn em(
     xs: &[Vec2],
-    mut ty: Vec<Vec2>,
+    ty: Vec<Vec2>,
     params: &CpdParams,
     scale: f64,
+    m_step: impl FnMut(&Posterior, f64) -> Option<(f64, Vec<Vec2>)>,
+) -> CpdStats {
+    let sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(xs, &ty));
+    // The thread's buffers, taken for the registration and put back after it (one that
+    // panics leaves fresh ones behind).
+    let mut work = E_STEP_WORK.take();
+    work.reset(xs, ty.len());
+    let stats = em_with(xs, ty, sigma2, params, scale, &mut work, m_step);
+    E_STEP_WORK.set(work);
+    stats
+}
+
+thread_local! {
+    /// Each thread's [`EStepWork`]: a glyph runs several registrations of about 30
+    /// iterations each, and the Gaussians' rows alone take a few hundred kilobytes.
+    static E_STEP_WORK: std::cell::Cell<EStepWork> = std::cell::Cell::new(EStepWork::default());
+}
+
+/// [`em`] on the buffers `work`, filled for `xs`.
+fn em_with(
+    xs: &[Vec2],
+    mut ty: Vec<Vec2>,
+    mut sigma2: f64,
+    params: &CpdParams,
+    scale: f64,
+    work: &mut EStepWork,
     mut m_step: impl FnMut(&Posterior, f64) -> Option<(f64, Vec<Vec2>)>,
 ) -> CpdStats {
-    let mut sigma2 = params.sigma2.unwrap_or_else(|| initial_sigma2(xs, &ty));
-    let mut work = EStepWork::new(xs, ty.len());
     let mut prev = f64::INFINITY;
     let mut stats = CpdStats {
         iterations: 0,
@@ -258,13 +283,14 @@ fn em(
         sigma2: sigma2 * scale * scale,
     };
     for it in 0..params.max_iterations {
-        let post = e_step(xs, &ty, sigma2, params.w, &mut work);
+        e_step(xs, &ty, sigma2, params.w, work);
+        let post = &work.post;
         stats.iterations = it + 1;
         if post.np < 1e-9 {
             break;
         }
         let objective = post.objective + post.np * sigma2.ln();
-        let Some((next, moved)) = m_step(&post, sigma2) else {
+        let Some((next, moved)) = m_step(post, sigma2) else {
             break;
         };
         sigma2 = next;
@@ -283,6 +309,7 @@ fn em(
 /// coordinates apart (so that the Gaussians' loop vectorises), and the rows of unnormalised
 /// Gaussians — row m covers columns `start[m]..` of X, its values at
 /// `g[offset[m]..offset[m + 1]]`.
+#[derive(Default)]
 struct EStepWork {
     xx: Vec<f64>,
     xy: Vec<f64>,
@@ -290,18 +317,21 @@ struct EStepWork {
     offset: Vec<usize>,
     g: Vec<f64>,
     denom: Vec<f64>,
+    /// 1 / `denom`.
+    inv: Vec<f64>,
+    /// The last E-step's result.
+    post: Posterior,
 }
 
 impl EStepWork {
-    fn new(x: &[Vec2], m: usize) -> EStepWork {
-        EStepWork {
-            xx: x.iter().map(|v| v.x).collect(),
-            xy: x.iter().map(|v| v.y).collect(),
-            start: Vec::with_capacity(m),
-            offset: Vec::with_capacity(m + 1),
-            g: Vec::with_capacity(m * x.len()),
-            denom: Vec::with_capacity(x.len()),
-        }
+    /// Readies the buffers for a registration of `m` centroids to the points `x`.
+    fn reset(&mut self, x: &[Vec2], m: usize) {
+        self.xx.clear();
+        self.xx.extend(x.iter().map(|v| v.x));
+        self.xy.clear();
+        self.xy.extend(x.iter().map(|v| v.y));
+        self.g.clear();
+        self.g.reserve(m * x.len());
     }
 }
 
@@ -313,7 +343,7 @@ impl EStepWork {
 /// loop then runs four lanes wide instead of two. The arithmetic is the same in both (no fused
 /// multiply-adds, sums in the same order), so the result is too.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
-fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) -> Posterior {
+fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     let (n, m) = (x.len(), ty.len());
     debug_assert!(x.windows(2).all(|p| p[0].x <= p[1].x));
     let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
@@ -327,6 +357,8 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) ->
         offset,
         g,
         denom,
+        inv,
+        post,
     } = work;
     start.clear();
     offset.clear();
@@ -354,10 +386,15 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) ->
         }
         offset.push(g.len());
     }
-    let inv: Vec<f64> = denom.iter().map(|d| 1.0 / d).collect();
-    let mut p1 = vec![0.0; m];
-    let mut pt1 = vec![0.0; n];
-    let mut px = vec![Vec2::ZERO; m];
+    inv.clear();
+    inv.extend(denom.iter().map(|d| 1.0 / d));
+    let Posterior { p1, pt1, px, .. } = post;
+    p1.clear();
+    p1.resize(m, 0.0);
+    pt1.clear();
+    pt1.resize(n, 0.0);
+    px.clear();
+    px.resize(m, Vec2::ZERO);
     for i in 0..m {
         let lo = start[i];
         let row = &g[offset[i]..offset[i + 1]];
@@ -377,15 +414,8 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) ->
         p1[i] = s;
         px[i] = sx;
     }
-    let objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
-    let np = p1.iter().sum::<f64>();
-    Posterior {
-        p1,
-        pt1,
-        px,
-        np,
-        objective,
-    }
+    post.objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
+    post.np = post.p1.iter().sum::<f64>();
 }
 
 /// Aᵀ·[x y] for a column-major m × k matrix A: k × 2, each entry one dot product of a column.

@@ -97,22 +97,31 @@ fn no_edges_meet(
         y1: f64,
         i: usize,
     }
-    let mut order: Vec<Extent> = Vec::with_capacity(n);
+    // By left end, compared as integers (IEEE total order), the index in the low bits: one
+    // sort of 16-byte integers, the extents then laid out in that order.
+    let mut keys: Vec<u128> = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = edge(i);
         if a == b {
             return false;
         }
-        order.push(Extent {
-            x0: a.x.min(b.x),
-            x1: a.x.max(b.x),
-            y0: a.y.min(b.y),
-            y1: a.y.max(b.y),
-            i,
-        });
+        keys.push((crate::geometry::total_key(a.x.min(b.x)) as u128) << 64 | i as u128);
     }
-    // By left end, compared as integers (IEEE total order).
-    order.sort_unstable_by_key(|e| crate::geometry::total_key(e.x0));
+    keys.sort_unstable();
+    let order: Vec<Extent> = keys
+        .iter()
+        .map(|&k| {
+            let i = k as u64 as usize;
+            let (a, b) = edge(i);
+            Extent {
+                x0: a.x.min(b.x),
+                x1: a.x.max(b.x),
+                y0: a.y.min(b.y),
+                y1: a.y.max(b.y),
+                i,
+            }
+        })
+        .collect();
     for (k, e) in order.iter().enumerate() {
         let (a, b) = edge(e.i);
         for f in &order[k + 1..] {
