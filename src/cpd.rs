@@ -418,23 +418,27 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     post.np = post.p1.iter().sum::<f64>();
 }
 
-/// Aᵀ·[x y] for a column-major m × k matrix A: k × 2, each entry one dot product of a column.
-fn tr_mul2(a: &DMatrix<f64>, x: &[f64], y: &[f64]) -> DMatrix<f64> {
-    let m = a.nrows();
-    let mut out = DMatrix::zeros(a.ncols(), 2);
-    for (j, col) in a.as_slice().chunks_exact(m).enumerate() {
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for ((c, u), v) in col.iter().zip(x).zip(y) {
-            sx += c * u;
-            sy += c * v;
+/// Aᵀ·[x y] for an m × k matrix A given as its transpose `at` (k × m, column-major, so that
+/// a row of A is contiguous): k × 2, entry j the sum of A[i, j]·x[i] over i in order, as one
+/// dot product of a column would give it. Taken a row of A at a time, the k sums grow side by
+/// side, which vectorises (compiled a second time for AVX2, with the same arithmetic).
+#[multiversion::multiversion(targets("x86_64+avx2"))]
+fn tr_mul2(at: &DMatrix<f64>, x: &[f64], y: &[f64]) -> DMatrix<f64> {
+    let k = at.nrows();
+    let (mut sx, mut sy) = (vec![0.0; k], vec![0.0; k]);
+    for ((row, u), v) in at.as_slice().chunks_exact(k).zip(x).zip(y) {
+        for ((c, a), b) in row.iter().zip(&mut sx).zip(&mut sy) {
+            *a += c * u;
+            *b += c * v;
         }
-        out[(j, 0)] = sx;
-        out[(j, 1)] = sy;
     }
-    out
+    DMatrix::from_fn(k, 2, |j, c| if c == 0 { sx[j] } else { sy[j] })
 }
 
 /// [x y] += A·Z for a column-major m × k matrix A and k × 2 matrix Z, a column of A at a time.
+/// Compiled a second time for AVX2, as the E-step is, with the same arithmetic: each entry's
+/// additions come in the same order, only four lanes wide.
+#[multiversion::multiversion(targets("x86_64+avx2"))]
 fn mul2_add(a: &DMatrix<f64>, z: &DMatrix<f64>, x: &mut [f64], y: &mut [f64]) {
     let m = a.nrows();
     for (j, col) in a.as_slice().chunks_exact(m).enumerate() {
@@ -467,12 +471,19 @@ fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
             break;
         }
         let root = dp.sqrt();
-        for i in 0..m {
-            let mut v = g[(i, p)];
-            for j in 0..r {
-                v -= l[(i, j)] * l[(p, j)];
+        // Column r: G's column p less the columns so far, each entry's terms subtracted in
+        // column order, a whole column at a time (contiguous, so the loop vectorises).
+        let mut v: Vec<f64> = g.as_slice()[p * m..(p + 1) * m].to_vec();
+        let cols = l.as_mut_slice();
+        for j in 0..r {
+            let col = &cols[j * m..(j + 1) * m];
+            let lp = col[p];
+            for (vi, li) in v.iter_mut().zip(col) {
+                *vi -= li * lp;
             }
-            l[(i, r)] = v / root;
+        }
+        for (out, vi) in cols[r * m..(r + 1) * m].iter_mut().zip(&v) {
+            *out = vi / root;
         }
         for (i, d) in diag.iter_mut().enumerate() {
             *d -= l[(i, r)] * l[(i, r)];
@@ -564,7 +575,15 @@ pub fn nonrigid(
     }
     let (c, s, xs, ys) = normalise(x, y);
     let kb = -0.5 / (params.beta * params.beta);
-    let g = DMatrix::from_fn(m, m, |i, j| (kb * (ys[i] - ys[j]).hypot2()).exp());
+    // Symmetric: each exponential taken once, for the entry below the diagonal and mirrored.
+    let mut g = DMatrix::from_element(m, m, 1.0);
+    for j in 0..m {
+        for i in j + 1..m {
+            let v = (kb * (ys[i] - ys[j]).hypot2()).exp();
+            g[(i, j)] = v;
+            g[(j, i)] = v;
+        }
+    }
     // Low-rank kernel G ≈ LLᵀ (pivoted Cholesky, rank ≤ k).
     let l = pivoted_cholesky(&g, params.rank.clamp(1, m));
     let k = l.ncols();
@@ -592,7 +611,7 @@ pub fn nonrigid(
         }
         // The products with two columns, by hand on the column-major factors: nalgebra's
         // general product is made for larger ones.
-        let z = inner.cholesky()?.solve(&tr_mul2(&l, &rx, &ry));
+        let z = inner.cholesky()?.solve(&tr_mul2(&lt, &rx, &ry));
         let (mut wx, mut wy) = (rx, ry);
         mul2_add(&dl, &(-z), &mut wx, &mut wy);
         for v in wx.iter_mut().chain(wy.iter_mut()) {
@@ -600,7 +619,7 @@ pub fn nonrigid(
         }
         // T = Y + G·W with the low-rank G: G·W = L·(LᵀW).
         let (mut gx, mut gy) = (vec![0.0; m], vec![0.0; m]);
-        mul2_add(&l, &tr_mul2(&l, &wx, &wy), &mut gx, &mut gy);
+        mul2_add(&l, &tr_mul2(&lt, &wx, &wy), &mut gx, &mut gy);
         w = (wx, wy);
         let moved: Vec<Vec2> = (0..m).map(|i| ys[i] + Vec2::new(gx[i], gy[i])).collect();
         // σ² update (Fig. 4).
