@@ -281,8 +281,8 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
     // Each edge's crossings, as a range of `crossings`, sorted by their parameter along it
     // (ties in the order they were found): counted by edge, dealt out in that order, and each
-    // edge's few sorted by insertion, which gives what one stable sort by edge and parameter
-    // gives, in linear time.
+    // edge's few sorted stably, which gives what one stable sort of them all by edge and
+    // parameter gives, in linear time.
     first.clear();
     first.resize(edges.len() + 1, 0);
     for c in crossings.iter() {
@@ -293,6 +293,7 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
     cursor.clear();
     cursor.extend_from_slice(&first[..edges.len()]);
+    // Sized to take them; every entry is overwritten below.
     dealt.clear();
     dealt.extend_from_slice(crossings);
     for c in crossings.iter() {
@@ -302,14 +303,7 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     }
     std::mem::swap(crossings, dealt);
     for k in 0..edges.len() {
-        let run = &mut crossings[first[k]..first[k + 1]];
-        for a in 1..run.len() {
-            let mut b = a;
-            while b > 0 && run[b - 1].1.total_cmp(&run[b].1).is_gt() {
-                run.swap(b - 1, b);
-                b -= 1;
-            }
-        }
+        crossings[first[k]..first[k + 1]].sort_by(|x, y| x.1.total_cmp(&y.1));
     }
 
     let origin = edges[0].a;

@@ -473,17 +473,17 @@ fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
         let root = dp.sqrt();
         // Column r: G's column p less the columns so far, each entry's terms subtracted in
         // column order, a whole column at a time (contiguous, so the loop vectorises).
-        let mut v: Vec<f64> = g.as_slice()[p * m..(p + 1) * m].to_vec();
-        let cols = l.as_mut_slice();
-        for j in 0..r {
-            let col = &cols[j * m..(j + 1) * m];
+        let (done, rest) = l.as_mut_slice().split_at_mut(r * m);
+        let col_r = &mut rest[..m];
+        col_r.copy_from_slice(&g.as_slice()[p * m..(p + 1) * m]);
+        for col in done.chunks_exact(m) {
             let lp = col[p];
-            for (vi, li) in v.iter_mut().zip(col) {
+            for (vi, li) in col_r.iter_mut().zip(col) {
                 *vi -= li * lp;
             }
         }
-        for (out, vi) in cols[r * m..(r + 1) * m].iter_mut().zip(&v) {
-            *out = vi / root;
+        for vi in col_r.iter_mut() {
+            *vi /= root;
         }
         for (i, d) in diag.iter_mut().enumerate() {
             *d -= l[(i, r)] * l[(i, r)];

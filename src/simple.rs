@@ -90,6 +90,7 @@ fn no_edges_meet(
     neighbours: impl Fn(usize, usize) -> bool,
 ) -> bool {
     /// An edge's extent and its index.
+    #[derive(Clone, Copy)]
     struct Extent {
         x0: f64,
         x1: f64,
@@ -97,31 +98,28 @@ fn no_edges_meet(
         y1: f64,
         i: usize,
     }
-    // By left end, compared as integers (IEEE total order), the index in the low bits: one
-    // sort of 16-byte integers, the extents then laid out in that order.
-    let mut keys: Vec<u128> = Vec::with_capacity(n);
+    let mut extents: Vec<Extent> = Vec::with_capacity(n);
     for i in 0..n {
         let (a, b) = edge(i);
         if a == b {
             return false;
         }
-        keys.push((crate::geometry::total_key(a.x.min(b.x)) as u128) << 64 | i as u128);
+        extents.push(Extent {
+            x0: a.x.min(b.x),
+            x1: a.x.max(b.x),
+            y0: a.y.min(b.y),
+            y1: a.y.max(b.y),
+            i,
+        });
     }
-    keys.sort_unstable();
-    let order: Vec<Extent> = keys
+    // By left end, compared as integers (IEEE total order), the index in the low bits: one
+    // sort of 16-byte integers, the extents then laid out in that order.
+    let mut keys: Vec<u128> = extents
         .iter()
-        .map(|&k| {
-            let i = k as u64 as usize;
-            let (a, b) = edge(i);
-            Extent {
-                x0: a.x.min(b.x),
-                x1: a.x.max(b.x),
-                y0: a.y.min(b.y),
-                y1: a.y.max(b.y),
-                i,
-            }
-        })
+        .map(|e| (crate::geometry::total_key(e.x0) as u128) << 64 | e.i as u128)
         .collect();
+    keys.sort_unstable();
+    let order: Vec<Extent> = keys.iter().map(|&k| extents[k as u64 as usize]).collect();
     for (k, e) in order.iter().enumerate() {
         let (a, b) = edge(e.i);
         for f in &order[k + 1..] {

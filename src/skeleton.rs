@@ -8,7 +8,7 @@
 //! (spurs made by the outline's corners) are pruned when shorter than the stroke width there.
 
 use crate::outline::Outline;
-use crate::triangulate::triangulate_rings_rounded;
+use crate::triangulate::{on_grid, triangulate_rings_rounded};
 use kurbo::{Point, Vec2};
 use rustc_hash::FxHashSet as HashSet;
 
@@ -51,10 +51,7 @@ fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
     let rings: Vec<Vec<Point>> = rings
         .into_iter()
         .map(|r| {
-            let mut r: Vec<Point> = r
-                .into_iter()
-                .map(|p| Point::new((p.x * GRID).round() / GRID, (p.y * GRID).round() / GRID))
-                .collect();
+            let mut r: Vec<Point> = r.into_iter().map(|p| on_grid(p, GRID)).collect();
             r.dedup();
             while r.len() > 1 && r.first() == r.last() {
                 r.pop();

@@ -278,6 +278,11 @@ pub fn triangulate_polygon(poly: &[Point]) -> Result<Vec<[u32; 3]>, TriangulateE
     triangulate_rings(&[poly])
 }
 
+/// `p` rounded to the nearest point of a grid of `1 / scale` units.
+pub fn on_grid(p: Point, scale: f64) -> Point {
+    Point::new((p.x * scale).round() / scale, (p.y * scale).round() / scale)
+}
+
 /// [`triangulate_rings`] made on the rings' points rounded to a grid of `1 / scale` units
 /// ([`triangulate_on_grid`]): the triangles of the rounded rings, numbered as their points,
 /// counter-clockwise. Rings whose areas sum below zero (a clockwise polygon) are read
@@ -289,14 +294,9 @@ pub fn triangulate_rings_rounded(
     rings: &[&[Point]],
     scale: f64,
 ) -> Result<Vec<[u32; 3]>, TriangulateError> {
-    let round = |v: f64| (v * scale).round() / scale;
     let mut snapped: Vec<Polygon> = rings
         .iter()
-        .map(|r| {
-            r.iter()
-                .map(|p| Point::new(round(p.x), round(p.y)))
-                .collect()
-        })
+        .map(|r| r.iter().map(|&p| on_grid(p, scale)).collect())
         .collect();
     let backwards = snapped.iter().map(|r| signed_area(r)).sum::<f64>() < 0.0;
     if backwards {
@@ -444,8 +444,7 @@ mod tests {
                 .map(|k| {
                     let a = k as f64 / n as f64 * std::f64::consts::TAU;
                     let r = r * (1.0 + 0.06 * (next() % 1000) as f64 / 1000.0);
-                    let q = |v: f64| (v * 64.0).round() / 64.0;
-                    Point::new(q(cx + r * a.cos()), q(cy + r * a.sin()))
+                    on_grid(Point::new(cx + r * a.cos(), cy + r * a.sin()), 64.0)
                 })
                 .collect();
             if !ccw {
@@ -558,15 +557,7 @@ mod tests {
         }
         let mut close = rect(0.0, 0.0, 40.0, 10.0);
         close.insert(1, Point::new(1e-5, 0.0));
-        let snapped: Polygon = close
-            .iter()
-            .map(|p| {
-                Point::new(
-                    (p.x * 1024.0).round() / 1024.0,
-                    (p.y * 1024.0).round() / 1024.0,
-                )
-            })
-            .collect();
+        let snapped: Polygon = close.iter().map(|&p| on_grid(p, 1024.0)).collect();
         assert_eq!(
             triangulate_on_grid(&[&snapped], 1024.0),
             Err(TriangulateError::Duplicate)
