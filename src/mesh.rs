@@ -271,18 +271,10 @@ fn fatness(p: &[Point], t: [usize; 3]) -> f64 {
 /// Whether the chord from vertex `i` to vertex `j` of the simple polygon `p` runs inside it:
 /// it meets no edge other than at its own ends, and its midpoint is inside.
 fn chord_inside(p: &[Point], i: usize, j: usize) -> bool {
-    let n = p.len();
     let (a, b) = (p[i], p[j]);
-    for e in 0..n {
-        let f = (e + 1) % n;
-        if e == i || e == j || f == i || f == j {
-            continue;
-        }
-        if crate::simple::segments_meet(a, b, p[e], p[f]) {
-            return false;
-        }
-    }
-    crate::triangulate::winding(&[p], a.midpoint(b)) != 0
+    let at_ends = |e: usize, f: usize| e == i || e == j || f == i || f == j;
+    !crate::simple::segment_meets_ring(a, b, p, at_ends)
+        && crate::triangulate::winding(&[p], a.midpoint(b)) != 0
 }
 
 /// The triangulation of corresponding polygons `shapes` (same vertex count, no new points)
@@ -329,6 +321,12 @@ pub fn fattest_triangulation(shapes: &[&[Point]], reversed: bool) -> Option<Vec<
             for k in i + 1..j {
                 let (l, r) = (best[i * n + k], best[k * n + j]);
                 if l.0 == f64::NEG_INFINITY || r.0 == f64::NEG_INFINITY {
+                    continue;
+                }
+                // The candidate's thinnest triangle is no fatter than the two sides' thinnest:
+                // where one of those is thinner than the best so far, the apex cannot win, and
+                // its triangle's fatness is not needed.
+                if l.0.min(r.0) < best[i * n + j].0 {
                     continue;
                 }
                 let q = ps

@@ -7,11 +7,36 @@ use kurbo::Point;
 /// Whether segments ab and cd touch or cross: [`segments_cross`] behind a bounding-box test
 /// that rejects most pairs of a polygon's edges at once.
 pub fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
-    !(a.x.max(b.x) < c.x.min(d.x)
-        || c.x.max(d.x) < a.x.min(b.x)
-        || a.y.max(b.y) < c.y.min(d.y)
-        || c.y.max(d.y) < a.y.min(b.y))
-        && segments_cross(a, b, c, d)
+    !boxes_apart(segment_box(a, b), c, d) && segments_cross(a, b, c, d)
+}
+
+/// Whether the segment ab touches or crosses an edge of the ring `ring` (edge e runs from
+/// vertex e to vertex f, the next one, the last edge back to vertex 0), leaving out the edges
+/// `skip(e, f)` names: [`segments_meet`] for each edge in order, with ab's bounding box made
+/// once.
+pub fn segment_meets_ring(
+    a: Point,
+    b: Point,
+    ring: &[Point],
+    skip: impl Fn(usize, usize) -> bool,
+) -> bool {
+    let n = ring.len();
+    let ab = segment_box(a, b);
+    (0..n).any(|e| {
+        let f = if e + 1 == n { 0 } else { e + 1 };
+        let (c, d) = (ring[e], ring[f]);
+        !skip(e, f) && !boxes_apart(ab, c, d) && segments_cross(a, b, c, d)
+    })
+}
+
+/// The bounding box of the segment ab: (x min, x max, y min, y max).
+fn segment_box(a: Point, b: Point) -> (f64, f64, f64, f64) {
+    (a.x.min(b.x), a.x.max(b.x), a.y.min(b.y), a.y.max(b.y))
+}
+
+/// Whether the segment cd's bounding box lies clear of the box `(x0, x1, y0, y1)`.
+fn boxes_apart((x0, x1, y0, y1): (f64, f64, f64, f64), c: Point, d: Point) -> bool {
+    x1 < c.x.min(d.x) || c.x.max(d.x) < x0 || y1 < c.y.min(d.y) || c.y.max(d.y) < y0
 }
 
 fn segments_cross(a: Point, b: Point, c: Point, d: Point) -> bool {
@@ -153,9 +178,7 @@ pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
         return false;
     }
     let crosses = |a: Point, b: Point, skip: [usize; 3]| {
-        (0..n)
-            .filter(|j| !skip.contains(j))
-            .any(|j| segments_meet(a, b, poly[j], poly[(j + 1) % n]))
+        segment_meets_ring(a, b, poly, |j, _| skip.contains(&j))
     };
     // Edge j runs from vertex j to j + 1; the new edges are v − 1 → v and v → v + 1.
     let (e1, e2) = ((v + n - 1) % n, v);
