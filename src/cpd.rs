@@ -425,14 +425,15 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn tr_mul2(at: &DMatrix<f64>, x: &[f64], y: &[f64]) -> DMatrix<f64> {
     let k = at.nrows();
-    let (mut sx, mut sy) = (vec![0.0; k], vec![0.0; k]);
+    let mut out = DMatrix::zeros(k, 2);
+    let (sx, sy) = out.as_mut_slice().split_at_mut(k);
     for ((row, u), v) in at.as_slice().chunks_exact(k).zip(x).zip(y) {
-        for ((c, a), b) in row.iter().zip(&mut sx).zip(&mut sy) {
+        for ((c, a), b) in row.iter().zip(sx.iter_mut()).zip(sy.iter_mut()) {
             *a += c * u;
             *b += c * v;
         }
     }
-    DMatrix::from_fn(k, 2, |j, c| if c == 0 { sx[j] } else { sy[j] })
+    out
 }
 
 /// [x y] += A·Z for a column-major m × k matrix A and k × 2 matrix Z, a column of A at a time.
@@ -482,11 +483,9 @@ fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
                 *vi -= li * lp;
             }
         }
-        for vi in col_r.iter_mut() {
+        for (vi, d) in col_r.iter_mut().zip(&mut diag) {
             *vi /= root;
-        }
-        for (i, d) in diag.iter_mut().enumerate() {
-            *d -= l[(i, r)] * l[(i, r)];
+            *d -= *vi * *vi;
         }
         diag[p] = 0.0;
         r += 1;

@@ -1,6 +1,7 @@
 //! Whether polygons are simple: no two edges that are not neighbours touch or cross. The
 //! stroke fit asks it of every candidate stroke ([`is_simple`]) and of every single vertex it
-//! moves ([`stays_simple`]); the mesh asks it of single edge pairs ([`segments_meet`]).
+//! moves ([`stays_simple`]); the mesh asks it of its chords against a ring
+//! ([`segment_meets_ring`]).
 
 use kurbo::Point;
 
@@ -24,8 +25,10 @@ pub fn segment_meets_ring(
     let ab = segment_box(a, b);
     (0..n).any(|e| {
         let f = if e + 1 == n { 0 } else { e + 1 };
-        let (c, d) = (ring[e], ring[f]);
-        !skip(e, f) && !boxes_apart(ab, c, d) && segments_cross(a, b, c, d)
+        !skip(e, f) && {
+            let (c, d) = (ring[e], ring[f]);
+            !boxes_apart(ab, c, d) && segments_cross(a, b, c, d)
+        }
     })
 }
 
