@@ -118,55 +118,72 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     use crate::strokes::RETRIES;
     let (mut made, mut kept, mut retry_seconds) =
         ([0usize; RETRIES + 1], [0usize; RETRIES + 1], 0.0);
-    // In chunks, so that only a chunk's full results (outlines, skeletons) are held at once.
-    for chunk in chars.chunks(256) {
-        let results = crate::decompose::decompose_chars(
-            &font,
-            &placement,
-            templates,
-            chunk,
-            &Default::default(),
-        );
-        for r in &results {
-            stage[0] += r.read_time;
-            match &r.result {
-                Ok(d) => {
-                    ious.push(d.iou);
-                    worst.push((d.iou, r.ch));
-                    for (k, t) in d.timings.iter().enumerate() {
-                        stage[k + 1] += t;
-                    }
-                    for (sum, n) in iterations.iter_mut().zip(d.iterations) {
-                        *sum += n;
-                    }
-                    made[d.tries.made as usize - 1] += 1;
-                    kept[d.tries.kept as usize] += 1;
-                    retry_seconds += d.tries.retry_seconds;
-                    if !d.warnings.is_empty() {
-                        warned += 1;
-                    }
-                    let mut seen = std::collections::BTreeSet::new();
-                    for w in &d.warnings {
-                        if seen.insert(w.kind()) {
-                            *kinds.entry(w.kind()).or_default() += 1;
-                        }
-                    }
-                    if truth {
-                        if let Some(t) = &r.template {
-                            // The truth in the placed frame: the template stroke under the placement.
-                            for (s, poly) in d.strokes.iter().enumerate() {
-                                let truth: Polygon = t.strokes[s]
-                                    .outline
-                                    .iter()
-                                    .map(|p| placement.to_box * *p)
-                                    .collect();
-                                stroke_ious.push(iou(std::slice::from_ref(poly), &[truth]));
-                            }
-                        }
-                    }
+    /// What the report needs of one glyph's decomposition.
+    struct Figures {
+        iou: f64,
+        timings: [f64; 4],
+        iterations: [usize; 2],
+        tries: crate::strokes::Tries,
+        kinds: std::collections::BTreeSet<&'static str>,
+        stroke_ious: Vec<f64>,
+    }
+    // Each glyph's figures are taken on the thread that decomposed it, and its strokes and
+    // skeleton dropped there: one pass over the whole font, holding only the figures.
+    let figures = crate::decompose::decompose_chars_with(
+        &font,
+        &placement,
+        templates,
+        &chars,
+        &Default::default(),
+        |r| {
+            let figures = r.result.map(|d| Figures {
+                // The truth in the placed frame: each template stroke under the placement.
+                stroke_ious: match (truth, &r.template) {
+                    (true, Some(t)) => d
+                        .strokes
+                        .iter()
+                        .zip(&t.strokes)
+                        .map(|(poly, st)| {
+                            let truth: Polygon =
+                                st.outline.iter().map(|p| placement.to_box * *p).collect();
+                            iou(std::slice::from_ref(poly), &[truth])
+                        })
+                        .collect(),
+                    _ => Vec::new(),
+                },
+                iou: d.iou,
+                timings: d.timings,
+                iterations: d.iterations,
+                tries: d.tries,
+                kinds: d.warnings.iter().map(|w| w.kind()).collect(),
+            });
+            (r.ch, r.read_time, figures)
+        },
+    );
+    for (ch, read_time, f) in figures {
+        stage[0] += read_time;
+        match f {
+            Ok(f) => {
+                ious.push(f.iou);
+                worst.push((f.iou, ch));
+                for (k, t) in f.timings.iter().enumerate() {
+                    stage[k + 1] += t;
                 }
-                Err(e) => failed.push((r.ch, e.clone())),
+                for (sum, n) in iterations.iter_mut().zip(f.iterations) {
+                    *sum += n;
+                }
+                made[f.tries.made as usize - 1] += 1;
+                kept[f.tries.kept as usize] += 1;
+                retry_seconds += f.tries.retry_seconds;
+                if !f.kinds.is_empty() {
+                    warned += 1;
+                }
+                for k in f.kinds {
+                    *kinds.entry(k).or_default() += 1;
+                }
+                stroke_ious.extend(f.stroke_ious);
             }
+            Err(e) => failed.push((ch, e)),
         }
     }
     let wall = t1.elapsed().as_secs_f64();

@@ -27,8 +27,26 @@ pub fn decompose_chars(
     chars: &[char],
     params: &DecomposeParams,
 ) -> Vec<GlyphResult> {
+    decompose_chars_with(font, placement, templates, chars, params, |r| r)
+}
+
+/// As [`decompose_chars`], each result handed to `keep` on the thread that made it, and only
+/// what `keep` returns held: a caller that needs a glyph's figures, not its strokes and
+/// skeleton, decomposes a whole font in one pass without holding them all.
+///
+/// One glyph per task: with the glyphs split into a few long runs, or decomposed in chunks
+/// that each wait for their slowest glyph, one thread idles while the other finishes.
+pub fn decompose_chars_with<T: Send>(
+    font: &Font,
+    placement: &Placement,
+    templates: &Templates,
+    chars: &[char],
+    params: &DecomposeParams,
+    keep: impl Fn(GlyphResult) -> T + Sync,
+) -> Vec<T> {
     chars
         .par_iter()
+        .with_max_len(1)
         .map(|&ch| {
             let t0 = std::time::Instant::now();
             let template = templates.get(ch);
@@ -45,13 +63,13 @@ pub fn decompose_chars(
                 (Some(t), _, Some(o)) => decompose(t, o, params).map_err(|e| e.to_string()),
                 _ => Err("unreadable".to_string()),
             };
-            GlyphResult {
+            keep(GlyphResult {
                 ch,
                 template,
                 outline,
                 result,
                 read_time,
-            }
+            })
         })
         .collect()
 }
