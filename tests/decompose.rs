@@ -177,3 +177,38 @@ fn decomposition_is_the_same_on_any_number_of_threads() {
     assert!(one == two, "results differ between 1 and 2 threads");
     assert!(one == run(2), "results differ between runs");
 }
+
+#[test]
+fn figures_taken_per_glyph_are_those_of_the_whole_results_in_order() {
+    // What `bench decompose` relies on: each glyph's result reaches the closure, and the
+    // figures come back in the order of the characters asked for, as decompose_chars gives them.
+    let file = open_font(ALL_FONTS[0]);
+    let font = Font::parse(&file).unwrap();
+    let placement = Placement::estimate(&font);
+    let templates = Templates::embedded().unwrap();
+    let mut chars: Vec<char> = font_hanzi(&font).into_iter().take(24).collect();
+    // One the templates lack and one the font lacks, each with its reason.
+    chars.extend(['A', '\u{4DFF}']);
+    let whole = decompose_chars(&font, &placement, templates, &chars, &Default::default());
+    let figures = zimorph::decompose::decompose_chars_with(
+        &font,
+        &placement,
+        templates,
+        &chars,
+        &Default::default(),
+        |r| (r.ch, r.result.map(|d| (d.iou, d.strokes.len()))),
+    );
+    assert_eq!(figures.len(), chars.len());
+    for ((r, f), &ch) in whole.iter().zip(&figures).zip(&chars) {
+        assert_eq!((r.ch, f.0), (ch, ch));
+        match (&r.result, &f.1) {
+            (Ok(d), Ok((iou, strokes))) => {
+                assert_eq!((d.iou, d.strokes.len()), (*iou, *strokes), "{ch}");
+            }
+            (Err(a), Err(b)) => assert_eq!(a, b, "{ch}"),
+            _ => panic!("{ch}: one decomposed, the other not"),
+        }
+    }
+    assert!(figures[..24].iter().all(|f| f.1.is_ok()));
+    assert!(figures[24..].iter().all(|f| f.1.is_err()));
+}
