@@ -5,16 +5,10 @@
 
 use kurbo::Point;
 
-/// Whether segments ab and cd touch or cross: [`segments_cross`] behind a bounding-box test
-/// that rejects most pairs of a polygon's edges at once.
-pub fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
-    !boxes_apart(segment_box(a, b), c, d) && segments_cross(a, b, c, d)
-}
-
 /// Whether the segment ab touches or crosses an edge of the ring `ring` (edge e runs from
 /// vertex e to vertex f, the next one, the last edge back to vertex 0), leaving out the edges
-/// `skip(e, f)` names: [`segments_meet`] for each edge in order, with ab's bounding box made
-/// once.
+/// `skip(e, f)` names: [`segments_cross`] for each edge in order, behind a bounding-box test
+/// (ab's box made once) that rejects most edges at once.
 pub fn segment_meets_ring(
     a: Point,
     b: Point,
@@ -155,7 +149,7 @@ fn no_edges_meet(
                 break;
             }
             // The x-ranges overlap (f starts within e), so where the y-ranges do too this is
-            // the bounding-box test of `segments_meet` passed.
+            // the bounding-box test of `segment_meets_ring` passed.
             if f.y0 > e.y1 || f.y1 < e.y0 {
                 continue;
             }
@@ -193,6 +187,12 @@ pub fn stays_simple(poly: &[Point], v: usize, q: Point) -> bool {
 mod tests {
     use super::*;
     use crate::geometry::numbers;
+
+    /// Whether segments ab and cd touch or cross, pair by pair: the reference the sweeps are
+    /// checked against.
+    fn segments_meet(a: Point, b: Point, c: Point, d: Point) -> bool {
+        !boxes_apart(segment_box(a, b), c, d) && segments_cross(a, b, c, d)
+    }
 
     /// Runs `trial` (which returns whether its polygon was simple) `n` times and checks that
     /// both outcomes came up often enough for the agreement tested to mean something.
