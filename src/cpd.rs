@@ -9,11 +9,12 @@
 //! `G[i,j] = exp(−‖y_i − y_j‖²/2β²)`).
 //!
 //! Both sets are normalised together (zero mean, unit variance of X), so β and λ mean the same
-//! for any font size; results are mapped back. Two speed-ups keep a glyph to milliseconds:
-//! responsibilities below exp(−15) are not computed (most pairs, once σ shrinks), and the
-//! non-rigid solve uses a low-rank kernel (the paper's §5 low-rank approximation, here a pivoted
-//! Cholesky factor G ≈ LLᵀ rather than the leading eigenvectors, which cost O(M³) to find) with
-//! the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
+//! for any font size; results are mapped back. Three speed-ups keep a glyph to milliseconds:
+//! the E-step works in single precision (its Gaussians are weights, and its loops run twice
+//! as wide); responsibilities below exp(−15) are not computed (most pairs, once σ shrinks);
+//! and the non-rigid solve uses a low-rank kernel (the paper's §5 low-rank approximation, here
+//! a pivoted Cholesky factor G ≈ LLᵀ rather than the leading eigenvectors, which cost O(M³) to
+//! find) with the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
 
 use kurbo::{Point, Vec2};
 use nalgebra::{DMatrix, Matrix2};
@@ -173,22 +174,30 @@ impl CpdStats {
     }
 }
 
-/// e^x for −700 < x ≤ 0, to about 1e-8 relative: 2^i·2^f, i the nearest integer, with the
-/// degree-6 Taylor polynomial of 2^f on [−½, ½]. The E-step spends most of its time in exp.
+/// e^x in single precision for −80 ≤ x ≤ 0, to about 2e-7·(1 + |x|) relative (the rounding
+/// of x itself, to single precision, is most of it): 2^i·2^f, i the nearest integer, with the
+/// degree-6 Taylor polynomial of 2^f on [−½, ½]. The E-step spends most of its time in exp,
+/// and in single precision its loop runs eight lanes wide.
 #[inline(always)]
-pub fn fast_exp(x: f64) -> f64 {
-    exp_by(
-        x,
-        &[
-            1.0,
-            std::f64::consts::LN_2,
-            0.240_226_506_959_100_7,
-            0.055_504_108_664_821_58,
-            0.009_618_129_107_628_477,
-            0.001_333_355_814_642_844,
-            0.000_154_035_303_933_816_1,
-        ],
-    )
+pub fn fast_exp(x: f32) -> f32 {
+    const C: [f32; 7] = [
+        1.0,
+        std::f32::consts::LN_2,
+        0.240_226_5,
+        0.055_504_11,
+        0.009_618_129,
+        0.001_333_355_8,
+        0.000_154_035_3,
+    ];
+    // Round to the nearest integer by adding and removing 1.5·2²³, as `exp_by` does.
+    const MAGIC: f32 = 12_582_912.0;
+    let t = x * std::f32::consts::LOG2_E;
+    let r = t + MAGIC;
+    let i = r - MAGIC;
+    let f = t - i;
+    let p = C.iter().rev().fold(0.0, |acc, &c| acc * f + c);
+    let n = (r.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
+    f32::from_bits((n.wrapping_add(127) as u32) << 23) * p
 }
 
 /// e^x for −700 < x ≤ 0 to about 1e-15 relative, as libm's is: the degree-13 Taylor polynomial
@@ -306,19 +315,21 @@ fn em_with(
 }
 
 /// The E-step's buffers, made once per registration and reused by every iteration: X's
-/// coordinates apart (so that the Gaussians' loop vectorises), and the rows of unnormalised
-/// Gaussians — row m covers columns `start[m]..` of X, its values at
-/// `g[offset[m]..offset[m + 1]]`.
+/// coordinates apart and in single precision (so that the Gaussians' loop vectorises eight
+/// lanes wide), and the rows of unnormalised Gaussians — row m covers columns `start[m]..` of
+/// X, its values at `g[offset[m]..offset[m + 1]]`.
 #[derive(Default)]
 struct EStepWork {
-    xx: Vec<f64>,
-    xy: Vec<f64>,
+    xx: Vec<f32>,
+    xy: Vec<f32>,
     start: Vec<usize>,
     offset: Vec<usize>,
-    g: Vec<f64>,
-    denom: Vec<f64>,
+    g: Vec<f32>,
+    denom: Vec<f32>,
     /// 1 / `denom`.
-    inv: Vec<f64>,
+    inv: Vec<f32>,
+    /// The column sums of P as they grow, row by row.
+    pt1: Vec<f32>,
     /// The last E-step's result.
     post: Posterior,
 }
@@ -327,28 +338,37 @@ impl EStepWork {
     /// Readies the buffers for a registration of `m` centroids to the points `x`.
     fn reset(&mut self, x: &[Vec2], m: usize) {
         self.xx.clear();
-        self.xx.extend(x.iter().map(|v| v.x));
+        self.xx.extend(x.iter().map(|v| v.x as f32));
         self.xy.clear();
-        self.xy.extend(x.iter().map(|v| v.y));
+        self.xy.extend(x.iter().map(|v| v.y as f32));
         self.g.clear();
         self.g.reserve(m * x.len());
     }
 }
 
+/// Lanes of the E-step's row sums: each row is summed in this many interleaved partial sums,
+/// which vectorise, then the partial sums in order.
+const LANES: usize = 8;
+
 /// The E-step (paper eq. 7). `x` must be sorted by its x coordinate ([`normalise`] does it):
 /// a centroid's Gaussian is then evaluated only over the run of X within the cutoff in x,
 /// found by binary search, which once σ has shrunk is a small part of X.
 ///
+/// The Gaussians and the posteriors are taken in single precision: they are weights, which
+/// need no more than six digits, and their loops then run twice as wide. Row sums are made in
+/// [`LANES`] partial sums and totalled in double precision, so that a long row loses no more
+/// than a short one.
+///
 /// Compiled a second time for AVX2, chosen at run time where the CPU has it: the Gaussians'
-/// loop then runs four lanes wide instead of two. The arithmetic is the same in both (no fused
-/// multiply-adds, sums in the same order), so the result is too.
+/// loop then runs eight lanes wide instead of four. The arithmetic is the same in both (no
+/// fused multiply-adds, sums in the same order), so the result is too.
 #[multiversion::multiversion(targets("x86_64+avx2"))]
 fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     let (n, m) = (x.len(), ty.len());
     debug_assert!(x.windows(2).all(|p| p[0].x <= p[1].x));
-    let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
-    let k = -0.5 / sigma2;
-    let cutoff = 30.0 * sigma2; // below exp(−15)
+    let c = (2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64) as f32;
+    let k = (-0.5 / sigma2) as f32;
+    let cutoff = (30.0 * sigma2) as f32; // below exp(−15)
     let reach = cutoff.sqrt();
     let EStepWork {
         xx,
@@ -358,6 +378,7 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
         g,
         denom,
         inv,
+        pt1,
         post,
     } = work;
     start.clear();
@@ -367,8 +388,14 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     denom.clear();
     denom.resize(n, c);
     for ym in ty {
-        let lo = xx.partition_point(|&v| v < ym.x - reach);
-        let hi = xx.partition_point(|&v| v <= ym.x + reach);
+        let (yx, yy) = (ym.x as f32, ym.y as f32);
+        let lo = xx.partition_point(|&v| v < yx - reach);
+        let hi = xx.partition_point(|&v| v <= yx + reach);
+        // The run widened to whole groups of LANES columns (where X has them), so that no
+        // loop over it has a remainder: the columns added lie beyond the cutoff, and give 0.
+        let len = (hi - lo).next_multiple_of(LANES).min(n);
+        let lo = lo.min(n - len);
+        let hi = lo + len;
         start.push(lo);
         let off = g.len();
         g.resize(off + hi - lo, 0.0);
@@ -378,9 +405,9 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
             .zip(&xx[lo..hi])
             .zip(&xy[lo..hi])
         {
-            let (dx, dy) = (px - ym.x, py - ym.y);
+            let (dx, dy) = (px - yx, py - yy);
             let d2 = dx * dx + dy * dy;
-            let e = fast_exp((k * d2).max(-700.0));
+            let e = fast_exp((k * d2).max(-80.0));
             *v = if d2 < cutoff { e } else { 0.0 };
             *d += *v;
         }
@@ -388,34 +415,161 @@ fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     }
     inv.clear();
     inv.extend(denom.iter().map(|d| 1.0 / d));
-    let Posterior { p1, pt1, px, .. } = post;
-    p1.clear();
-    p1.resize(m, 0.0);
     pt1.clear();
     pt1.resize(n, 0.0);
+    let Posterior { p1, px, .. } = post;
+    p1.clear();
     px.clear();
-    px.resize(m, Vec2::ZERO);
+    #[cfg(target_arch = "x86_64")]
+    let wide = std::arch::is_x86_feature_detected!("avx");
+    #[cfg(not(target_arch = "x86_64"))]
+    let wide = false;
     for i in 0..m {
         let lo = start[i];
         let row = &g[offset[i]..offset[i + 1]];
-        let cols = lo..lo + row.len();
-        let (mut s, mut sx) = (0.0, Vec2::ZERO);
-        for (((v, iv), t), xn) in row
-            .iter()
-            .zip(&inv[cols.clone()])
-            .zip(&mut pt1[cols.clone()])
-            .zip(&x[cols])
-        {
-            let p = v * iv;
-            s += p;
-            *t += p;
-            sx += *xn * p;
-        }
-        p1[i] = s;
-        px[i] = sx;
+        let len = row.len();
+        let [s, sx, sy] = row_sums(
+            row,
+            &inv[lo..lo + len],
+            &mut pt1[lo..lo + len],
+            &xx[lo..lo + len],
+            &xy[lo..lo + len],
+            wide,
+        );
+        p1.push(s);
+        px.push(Vec2::new(sx, sy));
     }
-    post.objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
+    post.pt1.clear();
+    post.pt1.extend(pt1.iter().map(|&v| v as f64));
+    post.objective = -denom.iter().map(|&d| (d as f64).ln()).sum::<f64>();
     post.np = post.p1.iter().sum::<f64>();
+}
+
+/// One row of the E-step's posteriors: with p_j = `row[j]`·`inv[j]` (the row's Gaussians over
+/// their columns' totals), adds each p_j to `pt1[j]` and returns Σ p_j, Σ p_j·x_j and Σ p_j·y_j.
+/// Each sum is made in [`LANES`] partial sums (column j into lane j mod 8) and the partial
+/// sums are then totalled in order, in double precision, with the columns past the last whole
+/// group of eight summed apart and added first.
+///
+/// `wide` (for a CPU with AVX) takes the lanes as one AVX register each: the compiler does
+/// not vectorise these sums by itself (they are reductions), and the lanes' arithmetic is the
+/// same either way (a product, then a sum, in the same order), so the result is too.
+#[inline(always)]
+fn row_sums(
+    row: &[f32],
+    inv: &[f32],
+    pt1: &mut [f32],
+    x: &[f32],
+    y: &[f32],
+    wide: bool,
+) -> [f64; 3] {
+    let whole = row.len() / LANES * LANES;
+    let groups = (
+        &row[..whole],
+        &inv[..whole],
+        &mut pt1[..whole],
+        &x[..whole],
+        &y[..whole],
+    );
+    #[cfg(target_arch = "x86_64")]
+    let lanes = if wide {
+        let (r, iv, t, x, y) = groups;
+        // SAFETY: `wide` holds only where the CPU has AVX, which is all `row_lanes_avx` uses.
+        unsafe { row_lanes_avx(r, iv, t, x, y) }
+    } else {
+        row_lanes(groups)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let lanes = {
+        let _ = wide;
+        row_lanes(groups)
+    };
+    let mut tail = [0.0f32; 3];
+    for j in whole..row.len() {
+        let p = row[j] * inv[j];
+        pt1[j] += p;
+        tail[0] += p;
+        tail[1] += p * x[j];
+        tail[2] += p * y[j];
+    }
+    std::array::from_fn(|k| {
+        lanes[k]
+            .iter()
+            .fold(tail[k] as f64, |acc, &v| acc + v as f64)
+    })
+}
+
+/// A row's columns as [`row_sums`] reads them: the Gaussians, 1 / their columns' totals, the
+/// column sums of P, and X's coordinates.
+type RowColumns<'a> = (&'a [f32], &'a [f32], &'a mut [f32], &'a [f32], &'a [f32]);
+
+/// [`row_sums`]'s partial sums over whole groups of [`LANES`] columns, one lane at a time.
+#[inline(always)]
+fn row_lanes((row, inv, pt1, x, y): RowColumns) -> [[f32; LANES]; 3] {
+    let mut sums = [[0.0f32; LANES]; 3];
+    for ((((v, iv), t), x), y) in row
+        .chunks_exact(LANES)
+        .zip(inv.chunks_exact(LANES))
+        .zip(pt1.chunks_exact_mut(LANES))
+        .zip(x.chunks_exact(LANES))
+        .zip(y.chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            let p = v[l] * iv[l];
+            t[l] += p;
+            sums[0][l] += p;
+            sums[1][l] += p * x[l];
+            sums[2][l] += p * y[l];
+        }
+    }
+    sums
+}
+
+/// [`row_lanes`] with each group of eight columns in one AVX register.
+///
+/// # Safety
+/// The CPU must have AVX.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn row_lanes_avx(
+    row: &[f32],
+    inv: &[f32],
+    pt1: &mut [f32],
+    x: &[f32],
+    y: &[f32],
+) -> [[f32; LANES]; 3] {
+    use std::arch::x86_64::*;
+    let (mut s, mut sx, mut sy) = (
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+        _mm256_setzero_ps(),
+    );
+    for ((((v, iv), t), x), y) in row
+        .chunks_exact(LANES)
+        .zip(inv.chunks_exact(LANES))
+        .zip(pt1.chunks_exact_mut(LANES))
+        .zip(x.chunks_exact(LANES))
+        .zip(y.chunks_exact(LANES))
+    {
+        // SAFETY: every chunk holds exactly eight values, which the loads and the store read
+        // and write (unaligned).
+        unsafe {
+            let p = _mm256_mul_ps(_mm256_loadu_ps(v.as_ptr()), _mm256_loadu_ps(iv.as_ptr()));
+            _mm256_storeu_ps(
+                t.as_mut_ptr(),
+                _mm256_add_ps(_mm256_loadu_ps(t.as_ptr()), p),
+            );
+            s = _mm256_add_ps(s, p);
+            sx = _mm256_add_ps(sx, _mm256_mul_ps(p, _mm256_loadu_ps(x.as_ptr())));
+            sy = _mm256_add_ps(sy, _mm256_mul_ps(p, _mm256_loadu_ps(y.as_ptr())));
+        }
+    }
+    let mut sums = [[0.0f32; LANES]; 3];
+    for (out, v) in sums.iter_mut().zip([s, sx, sy]) {
+        // SAFETY: each output holds eight values.
+        unsafe { _mm256_storeu_ps(out.as_mut_ptr(), v) };
+    }
+    sums
 }
 
 /// Aᵀ·[x y] for an m × k matrix A given as its transpose `at` (k × m, column-major, so that
@@ -681,10 +835,106 @@ mod tests {
     fn fast_exp_is_accurate() {
         for k in 0..2000 {
             let x = -(k as f64) * 0.0173;
-            let (a, b) = (fast_exp(x), x.exp());
-            assert!(((a - b) / b).abs() < 1e-6, "exp({x}): {a} vs {b}");
+            let (a, b) = (fast_exp(x as f32) as f64, x.exp());
+            // Single precision: x's own rounding makes e^x uncertain by about 6e-8·|x|.
+            if x >= -80.0 {
+                let tolerance = 2e-7 * (1.0 - x);
+                assert!(((a - b) / b).abs() < tolerance, "exp({x}): {a} vs {b}");
+            }
             let a = fine_exp(x);
             assert!(((a - b) / b).abs() < 1e-13, "fine exp({x}): {a} vs {b}");
+        }
+    }
+
+    /// The E-step's banded, single-precision posteriors against the dense formula of eq. 7 in
+    /// double precision (with the same cutoff): row sums, column sums, P·X and the objective,
+    /// at a σ² wide enough for every pair to count and at one narrow enough that most are cut
+    /// off.
+    #[test]
+    fn e_step_matches_the_dense_posterior() {
+        let (_, _, xs, ys) = normalise(&grid(9), &grid(7));
+        let ys: Vec<Vec2> = ys
+            .iter()
+            .map(|v| *v * 0.9 + Vec2::new(0.05, -0.03))
+            .collect();
+        let w = 0.1;
+        for sigma2 in [0.5, 0.004] {
+            let mut work = EStepWork::default();
+            work.reset(&xs, ys.len());
+            e_step(&xs, &ys, sigma2, w, &mut work);
+            let (n, m) = (xs.len(), ys.len());
+            let c = 2.0 * std::f64::consts::PI * sigma2 * w / (1.0 - w) * m as f64 / n as f64;
+            // With the E-step's cutoff: pairs farther than exp(−15) count as none.
+            let g = |i: usize, j: usize| {
+                let d2 = (xs[j] - ys[i]).hypot2();
+                if d2 < 30.0 * sigma2 {
+                    (-d2 / (2.0 * sigma2)).exp()
+                } else {
+                    0.0
+                }
+            };
+            let denom: Vec<f64> = (0..n)
+                .map(|j| c + (0..m).map(|i| g(i, j)).sum::<f64>())
+                .collect();
+            let post = &work.post;
+            let close = |a: f64, b: f64| (a - b).abs() <= 2e-5 * b.abs().max(1e-3);
+            for i in 0..m {
+                let p1: f64 = (0..n).map(|j| g(i, j) / denom[j]).sum();
+                let px = (0..n).fold(Vec2::ZERO, |a, j| a + xs[j] * (g(i, j) / denom[j]));
+                assert!(
+                    close(post.p1[i], p1),
+                    "σ² {sigma2}: P1[{i}] {} vs {p1}",
+                    post.p1[i]
+                );
+                assert!(
+                    close(post.px[i].x, px.x) && close(post.px[i].y, px.y),
+                    "PX[{i}]"
+                );
+            }
+            for j in 0..n {
+                let pt1: f64 = (0..m).map(|i| g(i, j) / denom[j]).sum();
+                assert!(
+                    close(post.pt1[j], pt1),
+                    "σ² {sigma2}: Pt1[{j}] {} vs {pt1}",
+                    post.pt1[j]
+                );
+            }
+            let objective = -denom.iter().map(|d| d.ln()).sum::<f64>();
+            assert!((post.objective - objective).abs() < 1e-4 * objective.abs().max(1.0));
+        }
+    }
+
+    /// A row's sums come out the same to the bit whether its lanes run in AVX registers or one
+    /// at a time, for rows shorter than a group of lanes, of whole groups and with a remainder.
+    #[test]
+    fn row_sums_do_not_depend_on_the_vector_unit() {
+        for len in [0, 3, 8, 16, 21, 77] {
+            let row: Vec<f32> = (0..len)
+                .map(|j| ((j * 37 % 11) as f32 + 0.5) * 0.013)
+                .collect();
+            let inv: Vec<f32> = (0..len)
+                .map(|j| 1.0 / (1.0 + (j % 5) as f32 * 0.3))
+                .collect();
+            let x: Vec<f32> = (0..len).map(|j| (j as f32 * 0.7).sin()).collect();
+            let y: Vec<f32> = (0..len).map(|j| (j as f32 * 0.3).cos()).collect();
+            let mut t1 = vec![0.25f32; len];
+            let one_by_one = row_sums(&row, &inv, &mut t1, &x, &y, false);
+            let plain: f64 = row.iter().zip(&inv).map(|(v, i)| (v * i) as f64).sum();
+            assert!(
+                (one_by_one[0] - plain).abs() <= 1e-6 * plain.max(1.0),
+                "{len}"
+            );
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                let mut t2 = vec![0.25f32; len];
+                let wide = row_sums(&row, &inv, &mut t2, &x, &y, true);
+                assert_eq!(
+                    one_by_one.map(f64::to_bits),
+                    wide.map(f64::to_bits),
+                    "{len}"
+                );
+                assert_eq!(t1, t2, "{len}");
+            }
         }
     }
 
