@@ -189,19 +189,11 @@ pub fn fast_exp(x: f32) -> f32 {
         0.001_333_355_8,
         0.000_154_035_3,
     ];
-    // Round to the nearest integer by adding and removing 1.5·2²³, as `exp_by` does.
-    const MAGIC: f32 = 12_582_912.0;
-    let t = x * std::f32::consts::LOG2_E;
-    let r = t + MAGIC;
-    let i = r - MAGIC;
-    let f = t - i;
-    let p = C.iter().rev().fold(0.0, |acc, &c| acc * f + c);
-    let n = (r.to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32);
-    f32::from_bits((n.wrapping_add(127) as u32) << 23) * p
+    exp_by_f32(x, &C)
 }
 
 /// e^x for −700 < x ≤ 0 to about 1e-15 relative, as libm's is: the degree-13 Taylor polynomial
-/// (lnⁿ2 / n!) in [`fast_exp`]'s scheme. Unlike libm's it is inlined, so a loop of it
+/// (lnⁿ2 / n!) in [`exp_by`]'s scheme. Unlike libm's it is inlined, so a loop of it
 /// vectorises; the deformation field needs the full precision (its weights solve an
 /// ill-conditioned system exactly).
 #[inline(always)]
@@ -218,21 +210,28 @@ pub fn fine_exp(x: f64) -> f64 {
     exp_by(x, &C)
 }
 
-/// 2^i·p(f) with t = x·log₂e = i + f, i the nearest integer and p (coefficients lowest first)
-/// approximating 2^f on [−½, ½].
-#[inline(always)]
-fn exp_by(x: f64, coefficients: &[f64]) -> f64 {
-    // Round to the nearest integer by adding and removing 1.5·2⁵², which leaves the integer in
-    // the low mantissa bits: no call to libm's round.
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
-    let t = x * std::f64::consts::LOG2_E;
-    let r = t + MAGIC;
-    let i = r - MAGIC;
-    let f = t - i;
-    let p = coefficients.iter().rev().fold(0.0, |acc, &c| acc * f + c);
-    let n = (r.to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
-    f64::from_bits((n.wrapping_add(1023) as u64) << 52) * p
+/// Defines `$name(x, coefficients)`: 2^i·p(f) in the float type `$f` (integers of its width
+/// `$i`, `$u`; exponent bias `$bias`, mantissa bits `$bits`), with t = x·log₂e = i + f, i the
+/// nearest integer and p (coefficients lowest first) approximating 2^f on [−½, ½]. Rounding
+/// adds and removes 1.5·2^`$bits`, which leaves the integer in the low mantissa bits: no
+/// call to libm's round.
+macro_rules! exp_by {
+    ($name:ident, $f:ty, $i:ty, $u:ty, $bias:expr, $bits:expr) => {
+        #[inline(always)]
+        fn $name(x: $f, coefficients: &[$f]) -> $f {
+            const MAGIC: $f = 1.5 * (1u64 << $bits) as $f;
+            let t = x * (std::f64::consts::LOG2_E as $f);
+            let r = t + MAGIC;
+            let i = r - MAGIC;
+            let f = t - i;
+            let p = coefficients.iter().rev().fold(0.0, |acc, &c| acc * f + c);
+            let n = (r.to_bits() as $i).wrapping_sub(MAGIC.to_bits() as $i);
+            <$f>::from_bits((n.wrapping_add($bias) as $u) << $bits) * p
+        }
+    };
 }
+exp_by!(exp_by, f64, i64, u64, 1023, 52);
+exp_by!(exp_by_f32, f32, i32, u32, 127, 23);
 
 /// What the M-steps need of the responsibilities P (M×N, row m: the posterior of centroid m
 /// for every x_n): P1 (row sums), Pt1 (column sums), the rows of P·X, and the negative
