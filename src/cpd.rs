@@ -472,9 +472,8 @@ fn row_sums(
     );
     #[cfg(target_arch = "x86_64")]
     let lanes = if wide {
-        let (r, iv, t, x, y) = groups;
         // SAFETY: `wide` holds only where the CPU has AVX, which is all `row_lanes_avx` uses.
-        unsafe { row_lanes_avx(r, iv, t, x, y) }
+        unsafe { row_lanes_avx(groups) }
     } else {
         row_lanes(groups)
     };
@@ -502,17 +501,23 @@ fn row_sums(
 /// column sums of P, and X's coordinates.
 type RowColumns<'a> = (&'a [f32], &'a [f32], &'a mut [f32], &'a [f32], &'a [f32]);
 
-/// [`row_sums`]'s partial sums over whole groups of [`LANES`] columns, one lane at a time.
+/// The columns in groups of [`LANES`], each group as the columns' own slices (a whole number
+/// of groups given).
 #[inline(always)]
-fn row_lanes((row, inv, pt1, x, y): RowColumns) -> [[f32; LANES]; 3] {
-    let mut sums = [[0.0f32; LANES]; 3];
-    for ((((v, iv), t), x), y) in row
-        .chunks_exact(LANES)
+fn lane_groups((row, inv, pt1, x, y): RowColumns) -> impl Iterator<Item = RowColumns> {
+    row.chunks_exact(LANES)
         .zip(inv.chunks_exact(LANES))
         .zip(pt1.chunks_exact_mut(LANES))
         .zip(x.chunks_exact(LANES))
         .zip(y.chunks_exact(LANES))
-    {
+        .map(|((((v, iv), t), x), y)| (v, iv, t, x, y))
+}
+
+/// [`row_sums`]'s partial sums over whole groups of [`LANES`] columns, one lane at a time.
+#[inline(always)]
+fn row_lanes(columns: RowColumns) -> [[f32; LANES]; 3] {
+    let mut sums = [[0.0f32; LANES]; 3];
+    for (v, iv, t, x, y) in lane_groups(columns) {
         for l in 0..LANES {
             let p = v[l] * iv[l];
             t[l] += p;
@@ -530,28 +535,16 @@ fn row_lanes((row, inv, pt1, x, y): RowColumns) -> [[f32; LANES]; 3] {
 /// The CPU must have AVX.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx")]
-unsafe fn row_lanes_avx(
-    row: &[f32],
-    inv: &[f32],
-    pt1: &mut [f32],
-    x: &[f32],
-    y: &[f32],
-) -> [[f32; LANES]; 3] {
+unsafe fn row_lanes_avx(columns: RowColumns) -> [[f32; LANES]; 3] {
     use std::arch::x86_64::*;
     let (mut s, mut sx, mut sy) = (
         _mm256_setzero_ps(),
         _mm256_setzero_ps(),
         _mm256_setzero_ps(),
     );
-    for ((((v, iv), t), x), y) in row
-        .chunks_exact(LANES)
-        .zip(inv.chunks_exact(LANES))
-        .zip(pt1.chunks_exact_mut(LANES))
-        .zip(x.chunks_exact(LANES))
-        .zip(y.chunks_exact(LANES))
-    {
-        // SAFETY: every chunk holds exactly eight values, which the loads and the store read
-        // and write (unaligned).
+    for (v, iv, t, x, y) in lane_groups(columns) {
+        // SAFETY: every group holds exactly eight values of each column, which the loads and
+        // the store read and write (unaligned).
         unsafe {
             let p = _mm256_mul_ps(_mm256_loadu_ps(v.as_ptr()), _mm256_loadu_ps(iv.as_ptr()));
             _mm256_storeu_ps(
@@ -836,10 +829,8 @@ mod tests {
             let x = -(k as f64) * 0.0173;
             let (a, b) = (fast_exp(x as f32) as f64, x.exp());
             // Single precision: x's own rounding makes e^x uncertain by about 6e-8·|x|.
-            if x >= -80.0 {
-                let tolerance = 2e-7 * (1.0 - x);
-                assert!(((a - b) / b).abs() < tolerance, "exp({x}): {a} vs {b}");
-            }
+            let tolerance = 2e-7 * (1.0 - x);
+            assert!(((a - b) / b).abs() < tolerance, "exp({x}): {a} vs {b}");
             let a = fine_exp(x);
             assert!(((a - b) / b).abs() < 1e-13, "fine exp({x}): {a} vs {b}");
         }
