@@ -118,8 +118,9 @@ impl Deformation {
 
 /// [`Deformation::apply_all`], with the loop over the points innermost so that it vectorises
 /// (the kernel's exponentials are most of a glyph's carrying cost); each point's sum still runs
-/// over Y in order, so a point moves the same whatever else is carried with it.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// over Y in order, so a point moves the same whatever else is carried with it. Compiled a
+/// second time for AVX2 and FMA (the exp's fused multiply-adds, see [`exp_by`]).
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn carry_all(def: &Deformation, points: &[Point]) -> Vec<Point> {
     let k = -0.5 / (def.beta * def.beta);
     let zx: Vec<f64> = points
@@ -215,6 +216,13 @@ pub fn fine_exp(x: f64) -> f64 {
 /// nearest integer and p (coefficients lowest first) approximating 2^f on [−½, ½]. Rounding
 /// adds and removes 1.5·2^`$bits`, which leaves the integer in the low mantissa bits: no
 /// call to libm's round.
+///
+/// The polynomial is evaluated by Horner's rule in fused multiply-adds: each step waits for the
+/// one before, and a fused step takes one instruction and one rounding where a multiply and an
+/// add take two of each. The loops that call it are compiled for FMA where the CPU has it;
+/// elsewhere `mul_add` is libm's `fma`, slower but correctly rounded too, so the result is the
+/// same to the bit on every machine. Against a separate multiply and add, on the first 1500
+/// SungtiL hanzi (two builds side by side, one thread each): user time −1.4 to −3.4 %.
 macro_rules! exp_by {
     ($name:ident, $f:ty, $i:ty, $u:ty, $bias:expr, $bits:expr) => {
         #[inline(always)]
@@ -224,7 +232,10 @@ macro_rules! exp_by {
             let r = t + MAGIC;
             let i = r - MAGIC;
             let f = t - i;
-            let p = coefficients.iter().rev().fold(0.0, |acc, &c| acc * f + c);
+            let p = coefficients
+                .iter()
+                .rev()
+                .fold(0.0 as $f, |acc: $f, &c| acc.mul_add(f, c));
             let n = (r.to_bits() as $i).wrapping_sub(MAGIC.to_bits() as $i);
             <$f>::from_bits((n.wrapping_add($bias) as $u) << $bits) * p
         }
@@ -358,10 +369,11 @@ const LANES: usize = 8;
 /// [`LANES`] partial sums and totalled in double precision, so that a long row loses no more
 /// than a short one.
 ///
-/// Compiled a second time for AVX2, chosen at run time where the CPU has it: the Gaussians'
-/// loop then runs eight lanes wide instead of four. The arithmetic is the same in both (no
-/// fused multiply-adds, sums in the same order), so the result is too.
-#[multiversion::multiversion(targets("x86_64+avx2"))]
+/// Compiled a second time for AVX2 and FMA, chosen at run time where the CPU has them: the
+/// Gaussians' loop then runs eight lanes wide instead of four. The arithmetic is the same in
+/// both (the exp's fused multiply-adds are libm's `fma` in the other, see [`exp_by`]; sums in
+/// the same order), so the result is too.
+#[multiversion::multiversion(targets("x86_64+avx2+fma"))]
 fn e_step(x: &[Vec2], ty: &[Vec2], sigma2: f64, w: f64, work: &mut EStepWork) {
     let (n, m) = (x.len(), ty.len());
     debug_assert!(x.windows(2).all(|p| p[0].x <= p[1].x));
@@ -1031,8 +1043,10 @@ mod tests {
         };
         let (b, _) = affine(&x, &y, &plain);
         let free = (b.b * nalgebra::Vector2::new(0.0, 1.0)).norm();
+        // What it comes to is arbitrary (the rounding of the Gaussians decides it: 0.0007 with
+        // the exp's multiply and add apart, 0.5 with them fused); it is far from 1 either way.
         assert!(
-            (free - 1.0).abs() > 0.5,
+            (free - 1.0).abs() > 0.25,
             "without the ridge the scale across is undetermined (got {free})"
         );
     }
