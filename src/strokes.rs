@@ -400,13 +400,13 @@ fn register_and_fit(
         samples,
     } = snapper;
     let edges = EdgeGrid::new(&carried, 32.0);
-    let mut nearest = vec![(f64::INFINITY, 0u32, Vec2::ZERO); carried.len()];
+    let mut nearest = NearestEdges::new(carried.len());
     let mut label = |p: Point, nrm: Vec2, radius: f64| -> Option<(f64, u16)> {
         edges.nearest_per_stroke(p, radius, &mut nearest);
         let mut best: Option<(f64, u16)> = None;
-        for (s, &(d2, _, n2)) in nearest.iter().enumerate() {
-            // A stroke with no edge within the radius has a zero normal: it fails here,
-            // before its distance is taken.
+        // Only the strokes with an edge near (1.3 of a glyph's 11 on average, first 300 hanzi
+        // of SungtiL), in order, so the first of equal costs wins as over all of them.
+        for (s, d2, n2) in nearest.found() {
             let agree = nrm.dot(n2);
             if agree < 0.3 {
                 continue;

@@ -409,11 +409,11 @@ impl EdgeGrid {
         EdgeGrid(grid)
     }
 
-    /// For every polygon, its nearest edge to `p` among those within `radius` (squared
-    /// distance, edge index, outward normal), or infinity. Ties go to the lower edge index, so
-    /// the answer is the one a full scan of each polygon would give.
-    pub(super) fn nearest_per_stroke(&self, p: Point, radius: f64, out: &mut [(f64, u32, Vec2)]) {
-        out.fill((f64::INFINITY, 0, Vec2::ZERO));
+    /// For every polygon, its nearest edge to `p` among those within `radius`, into `out`
+    /// (which lists the polygons that have one). Ties go to the lower edge index, so the answer
+    /// is the one a full scan of each polygon would give.
+    pub(super) fn nearest_per_stroke(&self, p: Point, radius: f64, out: &mut NearestEdges) {
+        out.clear();
         let g = &self.0;
         if g.is_empty() {
             return;
@@ -428,13 +428,52 @@ impl EdgeGrid {
         {
             return;
         }
+        let NearestEdges { best, found } = out;
         g.in_box(lo, hi, |e| {
             let d = e.distance2(p);
-            let best = &mut out[e.poly as usize];
+            let best = &mut best[e.poly as usize];
             if d < best.0 || (d == best.0 && e.index < best.1) {
+                if best.0 == f64::INFINITY {
+                    found.push(e.poly);
+                }
                 *best = (d, e.index, e.normal);
             }
         });
+        found.sort_unstable();
+    }
+}
+
+/// What [`EdgeGrid::nearest_per_stroke`] found, kept from one query to the next: each
+/// polygon's nearest edge (squared distance, edge index, outward normal; infinitely far for a
+/// polygon with none), and the polygons that have one, lowest first. A query meets the edges of
+/// one or two polygons, so the cutting step reads and resets only those.
+pub(super) struct NearestEdges {
+    best: Vec<(f64, u32, Vec2)>,
+    found: Vec<u16>,
+}
+
+impl NearestEdges {
+    pub(super) fn new(polygons: usize) -> NearestEdges {
+        NearestEdges {
+            best: vec![(f64::INFINITY, 0, Vec2::ZERO); polygons],
+            found: Vec::new(),
+        }
+    }
+
+    fn clear(&mut self) {
+        for &s in &self.found {
+            self.best[s as usize] = (f64::INFINITY, 0, Vec2::ZERO);
+        }
+        self.found.clear();
+    }
+
+    /// The polygons with an edge found, lowest first: (polygon, squared distance, outward
+    /// normal of that edge).
+    pub(super) fn found(&self) -> impl Iterator<Item = (usize, f64, Vec2)> + '_ {
+        self.found.iter().map(|&s| {
+            let (d2, _, n) = self.best[s as usize];
+            (s as usize, d2, n)
+        })
     }
 }
 
@@ -558,6 +597,63 @@ impl SampleGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::rect;
+
+    /// The edge grid finds, for every polygon with an edge within the radius, lowest first,
+    /// the edge a full scan of that polygon finds nearest (the first of equal distances), with
+    /// its distance and normal: for points among overlapping strokes, beside them and far
+    /// off, with nothing left over from the query before (every fiftieth finds nothing).
+    #[test]
+    fn the_edge_grids_nearest_edges_are_a_full_scans() {
+        let polys: Vec<Polygon> = vec![
+            rect(100.0, 100.0, 400.0, 160.0),
+            crate::geometry::resample_closed(&rect(220.0, 40.0, 280.0, 520.0), 7.0),
+            rect(250.0, 120.0, 300.0, 150.0),
+            crate::geometry::resample_closed(&rect(500.0, 300.0, 530.0, 330.0), 3.0),
+        ];
+        let edges = EdgeGrid::new(&polys, 32.0);
+        let mut nearest = NearestEdges::new(polys.len());
+        let mut next = crate::geometry::numbers(9);
+        let mut met = [0; 3];
+        for k in 0..4000 {
+            let mut coord = |span: u64, from: f64| (next() % (10 * span)) as f64 / 10.0 + from;
+            // Every third point near where the strokes cross.
+            let p = if k % 50 == 0 {
+                Point::new(-400.0, 900.0)
+            } else if k % 3 == 0 {
+                Point::new(coord(140, 180.0), coord(140, 60.0))
+            } else {
+                Point::new(coord(500, 60.0), coord(500, 60.0))
+            };
+            let radius = [12.0, 40.0][k % 2];
+            edges.nearest_per_stroke(p, radius, &mut nearest);
+            let mut scan = Vec::new();
+            for (s, poly) in polys.iter().enumerate() {
+                let n = poly.len();
+                let best = (0..n)
+                    .map(|i| {
+                        let e = Edge::new(poly[i], poly[(i + 1) % n], s as u16, i as u32);
+                        (e.distance2(p), e.normal)
+                    })
+                    .fold(None, |b: Option<(f64, Vec2)>, e| match b {
+                        Some(b) if b.0 <= e.0 => Some(b),
+                        _ => Some(e),
+                    })
+                    .expect("edges");
+                if best.0 <= radius * radius {
+                    scan.push((s, best.0, best.1));
+                }
+            }
+            let found: Vec<(usize, f64, Vec2)> = nearest
+                .found()
+                .filter(|&(_, d2, _)| d2 <= radius * radius)
+                .collect();
+            assert_eq!(found, scan, "{p:?} within {radius}");
+            met[scan.len().min(2)] += 1;
+        }
+        // Points that meet no polygon, one, and more than one, all often.
+        assert!(met.iter().all(|&m| m > 300), "{met:?}");
+    }
 
     /// An edge's distance is the one the clamped projection gives, to the bit, for points
     /// beside it, beyond either end and on it, and for an edge of no length.
