@@ -661,6 +661,9 @@ fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
     (s / (2.0 * x.len() as f64 * y.len() as f64)).max(1e-8)
 }
 
+/// The least posterior mass (points' worth of matches, N_P) an affine M-step is made from.
+const MIN_AFFINE_MASS: f64 = 3.0;
+
 /// Affine registration: the B, t that best map `y` onto `x`.
 pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStats) {
     let identity = Affine2 {
@@ -674,6 +677,13 @@ pub fn affine(x: &[Point], y: &[Point], params: &CpdParams) -> (Affine2, CpdStat
     let mut b = Matrix2::identity();
     let mut t = Vec2::ZERO;
     let stats = em(&xs, ys.clone(), params, s, |post, _| {
+        // An affine map is fixed by three points. Where the posteriors have collapsed onto
+        // fewer (σ² shrank past the points' spacing, as it did for AR PL KaitiM GB's 宀), B is
+        // not determined (it came to 3·10⁸ there, and carried the template out to 10¹¹ units):
+        // the last one is kept, and the registration counts as not converged.
+        if post.np < MIN_AFFINE_MASS {
+            return None;
+        }
         // M-step (affine, paper Fig. 3).
         let mu_x = xs
             .iter()
@@ -1003,6 +1013,28 @@ mod tests {
         }
         let mid = Point::new(100.0, 100.0);
         assert!((def.apply(mid) - warp(mid)).hypot() < 3.0);
+    }
+
+    /// Matches worth fewer than three points do not determine an affine map: the
+    /// registration keeps the one it had (here the identity it starts from) and says it did
+    /// not converge. Three points of X, each on a point of Y, at a small σ², give 2.99.
+    #[test]
+    fn an_affine_map_is_not_made_from_fewer_than_three_points() {
+        let y = grid(5);
+        let x = vec![y[0], y[7], y[18]];
+        let params = CpdParams {
+            sigma2: Some(0.001),
+            ridge: 0.01,
+            ..CpdParams::default()
+        };
+        let (a, stats) = affine(&x, &y, &params);
+        assert!(!stats.converged && stats.iterations == 1, "{stats:?}");
+        assert_eq!(a.b, Matrix2::identity());
+        assert_eq!(a.t, Vec2::ZERO);
+        // With a fourth point there is enough to go on.
+        let x = vec![y[0], y[7], y[18], y[24]];
+        let (a, _) = affine(&x, &y, &params);
+        assert_ne!(a.b, Matrix2::identity());
     }
 
     #[test]
