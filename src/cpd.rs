@@ -1017,7 +1017,7 @@ mod tests {
 
     /// Matches worth fewer than three points do not determine an affine map: the
     /// registration keeps the one it had (here the identity it starts from) and says it did
-    /// not converge. Three points of X, each on a point of Y, at a small σ², give 2.99.
+    /// not converge. Three points of X, each on a point of Y, at a small σ², give 2.98.
     #[test]
     fn an_affine_map_is_not_made_from_fewer_than_three_points() {
         let y = grid(5);

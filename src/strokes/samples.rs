@@ -453,16 +453,19 @@ pub(super) struct NearestEdges {
 }
 
 impl NearestEdges {
+    /// A polygon's entry before any of its edges is found.
+    const NONE: (f64, u32, Vec2) = (f64::INFINITY, 0, Vec2::ZERO);
+
     pub(super) fn new(polygons: usize) -> NearestEdges {
         NearestEdges {
-            best: vec![(f64::INFINITY, 0, Vec2::ZERO); polygons],
+            best: vec![Self::NONE; polygons],
             found: Vec::new(),
         }
     }
 
     fn clear(&mut self) {
         for &s in &self.found {
-            self.best[s as usize] = (f64::INFINITY, 0, Vec2::ZERO);
+            self.best[s as usize] = Self::NONE;
         }
         self.found.clear();
     }
