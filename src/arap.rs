@@ -293,56 +293,75 @@ impl Interpolator {
 
     /// The intermediate shape at `t` (0 = source, 1 = target).
     pub fn at(&self, t: f64) -> Vec<Point> {
+        self.at_each(&[t]).pop().unwrap_or_default()
+    }
+
+    /// The intermediate shapes at each of `ts`, as [`Interpolator::at`] gives them one by one:
+    /// their right-hand sides are solved together, in one pass over the factor (the fold check
+    /// reads nine of them per glyph).
+    pub fn at_each(&self, ts: &[f64]) -> Vec<Vec<Point>> {
         let n = self.source.len();
-        // b(t) of eq. 6, one column per coordinate, solved in place for the free vertices.
-        let mut x = faer::Mat::<f64>::zeros(self.free, 2);
+        // b(t) of eq. 6, one column per coordinate and t, solved in place for the free
+        // vertices.
+        let mut x = faer::Mat::<f64>::zeros(self.free, 2 * ts.len());
         let ident = Matrix2::identity();
-        for (((tri, g), (gamma, s)), &w) in self
-            .tris
-            .iter()
-            .zip(&self.grads)
-            .zip(self.angle.iter().zip(&self.stretch))
-            .zip(&self.weights)
-        {
-            let a = rotation(t * gamma) * (ident * (1.0 - t) + s * t) * w; // eq. 3
-            for k in 0..3 {
-                if let Some(r) = self.column[tri[k] as usize] {
-                    // Row c of A(t) dotted with gₖ.
-                    x[(r, 0)] += a[(0, 0)] * g[k].x + a[(0, 1)] * g[k].y;
-                    x[(r, 1)] += a[(1, 0)] * g[k].x + a[(1, 1)] * g[k].y;
+        for (j, &t) in ts.iter().enumerate() {
+            let (cx, cy) = (2 * j, 2 * j + 1);
+            for (((tri, g), (gamma, s)), &w) in self
+                .tris
+                .iter()
+                .zip(&self.grads)
+                .zip(self.angle.iter().zip(&self.stretch))
+                .zip(&self.weights)
+            {
+                let a = rotation(t * gamma) * (ident * (1.0 - t) + s * t) * w; // eq. 3
+                for k in 0..3 {
+                    if let Some(r) = self.column[tri[k] as usize] {
+                        // Row c of A(t) dotted with gₖ.
+                        x[(r, cx)] += a[(0, 0)] * g[k].x + a[(0, 1)] * g[k].y;
+                        x[(r, cy)] += a[(1, 0)] * g[k].x + a[(1, 1)] * g[k].y;
+                    }
                 }
             }
-        }
-        // Pinned vertices sit at their source positions; move their part to the right side.
-        for &(r, v, w) in &self.pinned_coupling {
-            x[(r, 0)] -= w * self.source[v].x;
-            x[(r, 1)] -= w * self.source[v].y;
+            // Pinned vertices sit at their source positions; move their part to the right
+            // side.
+            for &(r, v, w) in &self.pinned_coupling {
+                x[(r, cx)] -= w * self.source[v].x;
+                x[(r, cy)] -= w * self.source[v].y;
+            }
         }
         if let Some(c) = &self.chol {
             c.solve_in_place(x.as_mut());
         }
-        let mut out: Vec<Point> = (0..n)
-            .map(|v| match self.column[v] {
-                Some(r) => Point::new(x[(r, 0)], x[(r, 1)]),
-                None => self.source[v],
+        ts.iter()
+            .enumerate()
+            .map(|(j, &t)| {
+                let mut out: Vec<Point> = (0..n)
+                    .map(|v| match self.column[v] {
+                        Some(r) => Point::new(x[(r, 2 * j)], x[(r, 2 * j + 1)]),
+                        None => self.source[v],
+                    })
+                    .collect();
+                // Each component's centroid moves linearly; vertices in no triangle move
+                // linearly.
+                for comp in &self.components {
+                    let k = comp.len() as f64;
+                    let mean =
+                        |p: &[Point]| comp.iter().fold(Vec2::ZERO, |a, &v| a + p[v].to_vec2()) / k;
+                    let want = mean(&self.source).lerp(mean(&self.target), t);
+                    let shift = want - mean(&out);
+                    for &v in comp {
+                        out[v] += shift;
+                    }
+                }
+                for v in 0..n {
+                    if self.column[v].is_none() && !self.components.iter().any(|c| c[0] == v) {
+                        out[v] = self.source[v].lerp(self.target[v], t);
+                    }
+                }
+                out
             })
-            .collect();
-        // Each component's centroid moves linearly; vertices in no triangle move linearly.
-        for comp in &self.components {
-            let k = comp.len() as f64;
-            let mean = |p: &[Point]| comp.iter().fold(Vec2::ZERO, |a, &v| a + p[v].to_vec2()) / k;
-            let want = mean(&self.source).lerp(mean(&self.target), t);
-            let shift = want - mean(&out);
-            for &v in comp {
-                out[v] += shift;
-            }
-        }
-        for v in 0..n {
-            if self.column[v].is_none() && !self.components.iter().any(|c| c[0] == v) {
-                out[v] = self.source[v].lerp(self.target[v], t);
-            }
-        }
-        out
+            .collect()
     }
 }
 
@@ -518,6 +537,24 @@ mod tests {
             Err(ArapError::Inverted(_))
         ));
         assert!(!inverted(&src, &dst, &tris).is_empty());
+    }
+
+    /// Shapes solved together are the shapes solved one by one, to the bit, on a small mesh
+    /// and on one the size of a glyph's (whose factor is stored by supernodes).
+    #[test]
+    fn shapes_solved_together_are_those_solved_one_by_one() {
+        for (w, h) in [(4, 3), (40, 30)] {
+            let (src, tris) = grid(w, h);
+            let dst: Vec<Point> = src.iter().map(|p| warp(*p)).collect();
+            let arap = Interpolator::new(&src, &dst, &tris).unwrap();
+            let ts = [0.0, 0.1, 0.35, 0.5, 0.9, 1.0];
+            let together = arap.at_each(&ts);
+            assert_eq!(together.len(), ts.len());
+            for (t, got) in ts.iter().zip(&together) {
+                assert_eq!(got, &arap.at(*t), "{w}x{h} at t = {t}");
+            }
+            assert_ne!(together[1], together[2]);
+        }
     }
 
     #[test]

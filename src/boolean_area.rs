@@ -74,6 +74,19 @@ pub fn union_and_intersection<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     measure(a, b, false).map(|m| (m.union_a, m.inter))
 }
 
+/// The area of the simple polygon `p` inside the region `b` (a union, as for
+/// [`union_and_intersection`]). `p`'s edges are not tested against each other: a simple
+/// polygon's edges meet only where they join, so the crossings found, and the area, are
+/// those [`union_and_intersection`] finds. The caller must know `p` to be simple
+/// ([`crate::simple::is_simple`]); for a polygon that crosses itself the result is not its
+/// non-zero area.
+pub fn simple_inside_area<Q: AsRef<[Point]>>(p: &[Point], b: &[Q]) -> Option<f64> {
+    let mut scratch = SCRATCH.take();
+    let m = measure_with(&[p], b, false, true, &mut scratch);
+    SCRATCH.set(scratch);
+    m.map(|m| m.inter)
+}
+
 /// As [`union_and_intersection`], and if `gaps`, also the parts of `b` that `a` does not cover,
 /// linked up from the same pieces (the gap's boundary is where w_A = 0 ∧ w_B ≠ 0 changes).
 pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
@@ -84,7 +97,7 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     // The buffers are taken for the call and put back after it (a call that panics leaves
     // fresh ones behind).
     let mut scratch = SCRATCH.take();
-    let m = measure_with(a, b, gaps, &mut scratch);
+    let m = measure_with(a, b, gaps, false, &mut scratch);
     SCRATCH.set(scratch);
     m
 }
@@ -114,10 +127,12 @@ struct Scratch {
     boxes: Vec<(f64, f64, f64, f64)>,
 }
 
+/// `a_simple`: `a` is one simple ring, whose edges need not be tested against each other.
 fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     a: &[P],
     b: &[Q],
     gaps: bool,
+    a_simple: bool,
     scratch: &mut Scratch,
 ) -> Option<Measure> {
     let Scratch {
@@ -228,7 +243,7 @@ fn measure_with<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
         let (y0, y1) = (ei.a.y.min(ei.b.y), ei.a.y.max(ei.b.y));
         let (lo, hi) = (bands.of(y0), bands.of(y1));
         for set in [Set::A, Set::B] {
-            if set == Set::B && ei.set == Set::B {
+            if set == ei.set && (set == Set::B || a_simple) {
                 continue;
             }
             near.clear();
@@ -733,18 +748,22 @@ mod tests {
         assert!(!gap_at(Point::new(65.0, 35.0)), "the hole is no gap");
     }
 
+    /// A xorshift generator from `seed`: each call gives a number below its argument.
+    fn below(mut state: u64) -> impl FnMut(u64) -> u64 {
+        move |n: u64| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state % n
+        }
+    }
+
     /// Random polygons on a coarse grid, so that vertices, edges and whole sides often coincide,
     /// several of them overlapping and crossing themselves (the region the union of such),
     /// against the overlay.
     #[test]
     fn random_polygons_agree_with_the_overlay() {
-        let mut state = 0x2545_F491_4F6C_DD1Du64;
-        let mut next = move |n: u64| {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            state % n
-        };
+        let mut next = below(0x2545_F491_4F6C_DD1D);
         let mut linked = 0;
         for _ in 0..300 {
             let mut poly = |rings: u64| -> Vec<Polygon> {
@@ -764,5 +783,39 @@ mod tests {
         // outline, whose vertices are not on a grid, needed the overlay once in 7068 covers
         // (the first 1000 hanzi of four fonts).
         assert!(linked >= 270, "gaps linked up in {linked} of 300 cases");
+    }
+
+    /// A simple polygon's area inside a region, its edges not tested against each other, is
+    /// the intersection the full measure gives, on random polygons of a coarse grid (vertices
+    /// often on the region's edges) that `is_simple` accepts, in either direction.
+    #[test]
+    fn a_simple_polygons_area_inside_is_the_full_measures() {
+        let mut next = below(0x9E37_79B9_7F4A_7C15);
+        let mut simple = 0;
+        for _ in 0..2000 {
+            let mut ring = |most: u64| -> Polygon {
+                let len = 3 + next(most);
+                (0..len)
+                    .map(|_| Point::new(next(9) as f64 * 10.0, next(9) as f64 * 10.0))
+                    .collect()
+            };
+            let p = ring(8);
+            let rings = [ring(5), ring(5), ring(5)];
+            let region: Vec<Polygon> = rings[..1 + (p.len() % 3)].to_vec();
+            let region = crate::geometry::union(&region);
+            if !crate::simple::is_simple(&p) || region.is_empty() {
+                continue;
+            }
+            simple += 1;
+            for p in [p.clone(), p.iter().rev().copied().collect()] {
+                let full = union_and_intersection(&[&p], &region).map(|m| m.1);
+                let fast = simple_inside_area(&p, &region);
+                assert_eq!(fast.is_some(), full.is_some());
+                if let (Some(a), Some(b)) = (fast, full) {
+                    assert!((a - b).abs() < 1e-9, "{a} against {b} for {p:?}");
+                }
+            }
+        }
+        assert!(simple >= 300, "{simple} simple polygons");
     }
 }

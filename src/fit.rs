@@ -29,13 +29,82 @@ const MERGE: f64 = 1e-3;
 
 /// Appends the fit of each closed ring to `out`, within about `accuracy` of the rings.
 pub fn fit_rings(rings: &[Vec<Point>], accuracy: f64, out: &mut BezPath) {
-    for ring in rings {
-        fit_ring(ring, accuracy, out);
-    }
+    Rough::fit(rings, accuracy).settle(out);
 }
 
 /// Appends the fit of one closed ring (last point not repeated) to `out`.
 pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
+    fit_rings(std::slice::from_ref(&ring.to_vec()), accuracy, out);
+}
+
+/// A fit before its last two steps ([`relax`], [`refine`]), which move the joins and control
+/// points but keep every piece: it has the settled fit's segments for the cost of the greedy
+/// fit alone. The morph counts a glyph's points on it to choose the accuracy, and settles it
+/// where it keeps that accuracy. Written, the two can differ by a few points where rounding
+/// to the grid merges points: of the 437 glyphs of the `fonts-test/` SungtiL → FandolHei morph
+/// at t = 0.5, two were given another accuracy than a count on the settled fit gave them.
+pub struct Rough {
+    accuracy: f64,
+    /// Each ring's runs: where the ring starts, and each run's samples with their pieces.
+    rings: Vec<(Point, Vec<FittedRun>)>,
+}
+
+/// A run's samples and the pieces fitted to them.
+type FittedRun = (Vec<Point>, Vec<Piece>);
+
+impl Rough {
+    /// The greedy fit of each closed ring (last point not repeated) within `accuracy`.
+    pub fn fit(rings: &[Vec<Point>], accuracy: f64) -> Rough {
+        let rings = rings
+            .iter()
+            .filter_map(|ring| {
+                let (start, runs) = sampled_runs(ring, accuracy)?;
+                let runs = runs
+                    .into_iter()
+                    .map(|s| {
+                        let pieces = greedy(&s, accuracy);
+                        (s, pieces)
+                    })
+                    .collect();
+                Some((start, runs))
+            })
+            .collect();
+        Rough { accuracy, rings }
+    }
+
+    /// The greedy pieces as they are.
+    pub fn path(&self) -> BezPath {
+        let mut out = BezPath::new();
+        for (start, runs) in &self.rings {
+            out.move_to(*start);
+            for (_, pieces) in runs {
+                emit(pieces, &mut out);
+            }
+            out.close_path();
+        }
+        out
+    }
+
+    /// Appends the fit to `out`, its joins relaxed and each run refitted by least squares.
+    pub fn settle(mut self, out: &mut BezPath) {
+        let accuracy = self.accuracy;
+        for (start, runs) in &mut self.rings {
+            out.move_to(*start);
+            for (s, pieces) in runs {
+                relax(s, pieces, accuracy);
+                refine(s, pieces, accuracy);
+                emit(pieces, out);
+            }
+            out.close_path();
+        }
+    }
+}
+
+/// A closed ring (last point not repeated) cut at its corners into runs, each resampled
+/// evenly for a fit within `accuracy`: the point the ring starts at, and the runs' samples
+/// (each from that corner to the next; one run round the whole ring if it has no corner).
+/// `None` for a ring of fewer than three distinct points.
+fn sampled_runs(ring: &[Point], accuracy: f64) -> Option<(Point, Vec<Vec<Point>>)> {
     let merge = MERGE * accuracy;
     let mut pts: Vec<Point> = Vec::with_capacity(ring.len());
     for &p in ring {
@@ -48,7 +117,7 @@ pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
     }
     let n = pts.len();
     if n < 3 {
-        return;
+        return None;
     }
     let corners = corners(&pts, CORNER_DEG);
     let step = SAMPLE_STEP * accuracy;
@@ -57,18 +126,20 @@ pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
         let mut closed = pts.clone();
         closed.push(pts[0]);
         let s = resample_open(&closed, step);
-        out.move_to(s[0]);
-        fit_samples(&s, accuracy, out);
+        Some((s[0], vec![s]))
     } else {
-        out.move_to(pts[corners[0]]);
-        for (k, &c) in corners.iter().enumerate() {
-            let next = corners[(k + 1) % corners.len()];
-            let len = (next + n - c - 1) % n + 1;
-            let run: Vec<Point> = (0..=len).map(|j| pts[(c + j) % n]).collect();
-            fit_samples(&resample_open(&run, step), accuracy, out);
-        }
+        let runs = corners
+            .iter()
+            .enumerate()
+            .map(|(k, &c)| {
+                let next = corners[(k + 1) % corners.len()];
+                let len = (next + n - c - 1) % n + 1;
+                let run: Vec<Point> = (0..=len).map(|j| pts[(c + j) % n]).collect();
+                resample_open(&run, step)
+            })
+            .collect();
+        Some((pts[corners[0]], runs))
     }
-    out.close_path();
 }
 
 /// One piece over samples `i..=j`: a line or a quadratic that every sample between lies within
@@ -171,15 +242,6 @@ fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) 
         }
     }
     (t, (eval(t) - p.to_vec2()).hypot2())
-}
-
-/// Fit of samples `s` (the path is already at `s[0]`): greedy, its joins relaxed ([`relax`]),
-/// then the whole run refitted by least squares ([`refine`]).
-fn fit_samples(s: &[Point], accuracy: f64, out: &mut BezPath) {
-    let mut pieces = greedy(s, accuracy);
-    relax(s, &mut pieces, accuracy);
-    refine(s, &mut pieces, accuracy);
-    emit(&pieces, out);
 }
 
 /// The points [`refine`] solves for, numbered along the run: each quadratic's control point,
@@ -623,6 +685,41 @@ mod tests {
             iou_under(&s, &after, -80.0, accuracy),
         );
         assert!(1.0 - ia < 0.8 * (1.0 - ib), "IoU {ib} -> {ia}");
+    }
+
+    /// The rough fit has the settled fit's segments, line for line and quadratic for
+    /// quadratic, on rings with corners and without; settling moves its points.
+    #[test]
+    fn a_rough_fit_has_the_settled_fits_segments() {
+        let wavy: Vec<Point> = (0..300)
+            .map(|k| {
+                let a = k as f64 / 300.0 * std::f64::consts::TAU;
+                let r = 200.0 + 6.0 * (5.0 * a).sin();
+                Point::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let mut capped = vec![Point::new(-100.0, -100.0), Point::new(100.0, -100.0)];
+        capped.extend((0..=40).map(|k| {
+            let a = k as f64 / 40.0 * std::f64::consts::PI;
+            Point::new(100.0 * a.cos(), 100.0 + 100.0 * a.sin())
+        }));
+        let rings = vec![wavy, capped];
+        let kinds = |p: &BezPath| {
+            p.elements()
+                .iter()
+                .map(std::mem::discriminant)
+                .collect::<Vec<_>>()
+        };
+        let rough = Rough::fit(&rings, 0.5);
+        let rough_path = rough.path();
+        let mut settled = BezPath::new();
+        rough.settle(&mut settled);
+        let mut direct = BezPath::new();
+        fit_rings(&rings, 0.5, &mut direct);
+        assert_eq!(settled, direct);
+        assert_eq!(kinds(&rough_path), kinds(&settled));
+        assert!(rough_path.segments().count() > 10);
+        assert_ne!(rough_path, settled, "settling moves the joins");
     }
 
     #[test]

@@ -409,6 +409,16 @@ pub fn total_key(x: f64) -> u64 {
 /// bounding boxes miss `p`'s are skipped, the rest clipped to that box. Measured by
 /// [`crate::boolean_area`], with an overlay only where that finds its crossings inconsistent.
 pub fn overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
+    overlap_area_with(p, rings, boxes, false)
+}
+
+/// [`overlap_area`] of a polygon `p` known to be simple ([`crate::simple::is_simple`]), whose
+/// edges need not be tested against each other ([`crate::boolean_area::simple_inside_area`]).
+pub fn simple_overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
+    overlap_area_with(p, rings, boxes, true)
+}
+
+fn overlap_area_with(p: &[Point], rings: &[Polygon], boxes: &RingBoxes, simple: bool) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
     // Only the rings' part inside p's box (a margin wide) matters, and the measure's cost
     // grows with the glyph's whole outline otherwise. Clipping keeps every winding number
@@ -419,7 +429,12 @@ pub fn overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
     if near.is_empty() {
         return 0.0;
     }
-    if let Some((_, inter)) = crate::boolean_area::union_and_intersection(&[p], &near) {
+    let measured = if simple {
+        crate::boolean_area::simple_inside_area(p, &near)
+    } else {
+        crate::boolean_area::union_and_intersection(&[p], &near).map(|m| m.1)
+    };
+    if let Some(inter) = measured {
         return inter;
     }
     let a = [p.to_vec()];

@@ -21,7 +21,7 @@ use crate::arap::{inverted, Interpolator};
 use crate::atomic;
 use crate::charset::Charset;
 use crate::error::{Error, Result};
-use crate::fit::fit_rings;
+use crate::fit::{fit_rings, Rough};
 use crate::generic::generic_mesh;
 use crate::geometry::union;
 use crate::input::{Font, FontFile, Glyph};
@@ -708,11 +708,19 @@ impl<'a> Morph<'a> {
                 match self.accuracy {
                     Accuracy::Fixed(a) => (fit(a), Some(a)),
                     Accuracy::Inputs => {
-                        let path = fit(FIT_ACCURACY);
+                        // The points at the default accuracy are counted on the rough fit,
+                        // which has the same pieces; the glyph is settled only at the accuracy
+                        // it keeps (outline stage instructions -6 %, the fonts-test SungtiL ->
+                        // FandolHei morph, callgrind).
+                        let rough = Rough::fit(&rings, FIT_ACCURACY * self.upem as f64 / 1000.0);
                         let budget = lerp(points.0 as f64, points.1 as f64, t);
-                        match finer_accuracy(point_count(&path), budget, FIT_ACCURACY) {
+                        match finer_accuracy(point_count(&rough.path()), budget, FIT_ACCURACY) {
                             Some(a) => (fit(a), Some(a)),
-                            None => (path, Some(FIT_ACCURACY)),
+                            None => {
+                                let mut path = BezPath::new();
+                                rough.settle(&mut path);
+                                (path, Some(FIT_ACCURACY))
+                            }
                         }
                     }
                 }

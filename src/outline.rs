@@ -48,6 +48,12 @@ impl Outline {
         crate::geometry::overlap_area(p, &self.contours, &self.boxes)
     }
 
+    /// [`Outline::overlap_area`] of a polygon known to be simple
+    /// ([`crate::geometry::simple_overlap_area`]).
+    pub fn simple_overlap_area(&self, p: &[Point]) -> f64 {
+        crate::geometry::simple_overlap_area(p, &self.contours, &self.boxes)
+    }
+
     /// The contours clipped to the box `window`, every winding number inside it kept
     /// ([`crate::geometry::rings_within`], over the contours' run boxes).
     pub fn within(&self, window: (f64, f64, f64, f64)) -> Vec<Polygon> {

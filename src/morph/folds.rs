@@ -44,8 +44,7 @@ pub(super) fn check_path(mesh: &Mesh, arap: &Interpolator) -> PathCheck {
         detour: 0.0,
         detours: vec![0.0; mesh.source.len()],
     };
-    for &t in &FOLD_CHECK {
-        let pts = arap.at(t);
+    for (&t, pts) in FOLD_CHECK.iter().zip(arap.at_each(&FOLD_CHECK)) {
         let bad = inverted(&mesh.source, &pts, &mesh.tris);
         if check.folds_at.is_none() && !bad.is_empty() {
             check.folds_at = Some(t);
