@@ -316,36 +316,43 @@ impl Edge {
 }
 
 /// A uniform grid over a box, each cell holding the items filed in it: the outline samples
-/// ([`SampleGrid`]) or the carried strokes' edges ([`EdgeGrid`]).
+/// ([`SampleGrid`]) or the carried strokes' edges ([`EdgeGrid`]). Items are filed, then the
+/// grid is sealed ([`Grid::seal`]): every cell's items lie in one array, cell after cell, in
+/// the order they were filed, so that a query reads neighbouring cells from neighbouring
+/// memory (a vector per cell scattered them over the heap).
 struct Grid<T> {
     origin: Point,
     cell: f64,
     cols: usize,
     rows: usize,
-    cells: Vec<Vec<T>>,
+    /// Cell k's items are `items[start[k]..start[k + 1]]` once sealed.
+    start: Vec<u32>,
+    items: Vec<T>,
+    /// What was filed, by cell, before sealing.
+    filed: Vec<(u32, T)>,
 }
 
 impl<T: Clone> Grid<T> {
     /// Empty cells `cell` units wide over the box (x0, y0, x1, y1), at most `max` a side; no
     /// cells at all if the box is not finite (nothing to file).
     fn over((x0, y0, x1, y1): (f64, f64, f64, f64), cell: f64, max: usize) -> Grid<T> {
-        if !(x0.is_finite() && x1.is_finite()) {
-            return Grid {
-                origin: Point::ZERO,
-                cell,
-                cols: 0,
-                rows: 0,
-                cells: Vec::new(),
-            };
-        }
-        let cols = (((x1 - x0) / cell).floor() as usize + 1).min(max);
-        let rows = (((y1 - y0) / cell).floor() as usize + 1).min(max);
+        let (origin, cols, rows) = if x0.is_finite() && x1.is_finite() {
+            (
+                Point::new(x0, y0),
+                (((x1 - x0) / cell).floor() as usize + 1).min(max),
+                (((y1 - y0) / cell).floor() as usize + 1).min(max),
+            )
+        } else {
+            (Point::ZERO, 0, 0)
+        };
         Grid {
-            origin: Point::new(x0, y0),
+            origin,
             cell,
             cols,
             rows,
-            cells: vec![Vec::new(); cols * rows],
+            start: vec![0; cols * rows + 1],
+            items: Vec::new(),
+            filed: Vec::new(),
         }
     }
 
@@ -366,9 +373,37 @@ impl<T: Clone> Grid<T> {
         let ((cx0, cy0), (cx1, cy1)) = (self.cell_of(lo), self.cell_of(hi));
         for cy in cy0..=cy1 {
             for cx in cx0..=cx1 {
-                self.cells[cy * self.cols + cx].push(item.clone());
+                self.filed
+                    .push(((cy * self.cols + cx) as u32, item.clone()));
             }
         }
+    }
+
+    /// Puts what was filed into its cells (a counting sort by cell, keeping the filing order
+    /// within each).
+    fn seal(&mut self) {
+        let filed = std::mem::take(&mut self.filed);
+        let Some(first) = filed.first() else { return };
+        self.start.iter_mut().for_each(|s| *s = 0);
+        for (k, _) in &filed {
+            self.start[*k as usize + 1] += 1;
+        }
+        for k in 0..self.start.len() - 1 {
+            self.start[k + 1] += self.start[k];
+        }
+        let mut at: Vec<u32> = self.start[..self.start.len() - 1].to_vec();
+        // Sized to take them; every entry is overwritten below.
+        self.items = vec![first.1.clone(); filed.len()];
+        for (k, item) in filed {
+            let slot = &mut at[k as usize];
+            self.items[*slot as usize] = item;
+            *slot += 1;
+        }
+    }
+
+    /// The items of cell k (column + row · cols).
+    fn cell_items(&self, k: usize) -> &[T] {
+        &self.items[self.start[k] as usize..self.start[k + 1] as usize]
     }
 
     /// Calls `f` with the items of every cell the box from `lo` to `hi` meets (an item filed
@@ -376,10 +411,10 @@ impl<T: Clone> Grid<T> {
     fn in_box(&self, lo: Point, hi: Point, mut f: impl FnMut(&T)) {
         let ((cx0, cy0), (cx1, cy1)) = (self.cell_of(lo), self.cell_of(hi));
         for cy in cy0..=cy1 {
-            for cx in cx0..=cx1 {
-                for item in &self.cells[cy * self.cols + cx] {
-                    f(item);
-                }
+            for item in &self.items[self.start[cy * self.cols + cx0] as usize
+                ..self.start[cy * self.cols + cx1 + 1] as usize]
+            {
+                f(item);
             }
         }
     }
@@ -405,6 +440,7 @@ impl EdgeGrid {
                     grid.file(lo, hi, Edge::new(a, b, s as u16, i as u32));
                 }
             }
+            grid.seal();
         }
         EdgeGrid(grid)
     }
@@ -527,6 +563,7 @@ impl SampleGrid {
             for (i, &p) in samples.pts.iter().enumerate() {
                 grid.file(p, p, i as u32);
             }
+            grid.seal();
         }
         SampleGrid(grid)
     }
@@ -578,7 +615,7 @@ impl SampleGrid {
                     if gx < 0 || gy < 0 || gx >= g.cols as i64 || gy >= g.rows as i64 {
                         continue;
                     }
-                    for &i in &g.cells[gy as usize * g.cols + gx as usize] {
+                    for &i in g.cell_items(gy as usize * g.cols + gx as usize) {
                         let q = samples.pts[i as usize];
                         let d = (q - p).hypot2();
                         if best.is_none_or(|(b, _)| d < b) {
