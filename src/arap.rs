@@ -540,7 +540,7 @@ mod tests {
     }
 
     /// Shapes solved together are the shapes solved one by one, to the bit, on a small mesh
-    /// and on one the size of a glyph's (whose factor is stored by supernodes).
+    /// and on one the size of a glyph's.
     #[test]
     fn shapes_solved_together_are_those_solved_one_by_one() {
         for (w, h) in [(4, 3), (40, 30)] {

@@ -76,15 +76,15 @@ pub fn union_and_intersection<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
 
 /// The area of the simple polygon `p` inside the region `b` (a union, as for
 /// [`union_and_intersection`]). `p`'s edges are not tested against each other: a simple
-/// polygon's edges meet only where they join, so the crossings found, and the area, are
-/// those [`union_and_intersection`] finds. The caller must know `p` to be simple
+/// polygon's edges meet only where they join, so this is the intersection
+/// [`union_and_intersection`] gives, except where two of `p`'s edges pass within the jitter
+/// (`JITTER`) of each other and the jitter makes them cross: the full measure counts that tiny
+/// loop, this one does not (the areas differ in their last digits; AR PL SungtiL GB's mean
+/// reconstruction IoU moved by 0.0001). The caller must know `p` to be simple
 /// ([`crate::simple::is_simple`]); for a polygon that crosses itself the result is not its
 /// non-zero area.
 pub fn simple_inside_area<Q: AsRef<[Point]>>(p: &[Point], b: &[Q]) -> Option<f64> {
-    let mut scratch = SCRATCH.take();
-    let m = measure_with(&[p], b, false, true, &mut scratch);
-    SCRATCH.set(scratch);
-    m.map(|m| m.inter)
+    with_scratch(|scratch| measure_with(&[p], b, false, true, scratch)).map(|m| m.inter)
 }
 
 /// As [`union_and_intersection`], and if `gaps`, also the parts of `b` that `a` does not cover,
@@ -94,12 +94,16 @@ pub fn measure<P: AsRef<[Point]>, Q: AsRef<[Point]>>(
     b: &[Q],
     gaps: bool,
 ) -> Option<Measure> {
-    // The buffers are taken for the call and put back after it (a call that panics leaves
-    // fresh ones behind).
+    with_scratch(|scratch| measure_with(a, b, gaps, false, scratch))
+}
+
+/// Runs `f` with this thread's [`Scratch`]: the buffers are taken for the call and put back
+/// after it (a call that panics leaves fresh ones behind).
+fn with_scratch<R>(f: impl FnOnce(&mut Scratch) -> R) -> R {
     let mut scratch = SCRATCH.take();
-    let m = measure_with(a, b, gaps, false, &mut scratch);
+    let r = f(&mut scratch);
     SCRATCH.set(scratch);
-    m
+    r
 }
 
 thread_local! {

@@ -28,13 +28,13 @@ const SAMPLE_STEP: f64 = 3.0;
 const MERGE: f64 = 1e-3;
 
 /// Appends the fit of each closed ring to `out`, within about `accuracy` of the rings.
-pub fn fit_rings(rings: &[Vec<Point>], accuracy: f64, out: &mut BezPath) {
+pub fn fit_rings<R: AsRef<[Point]>>(rings: &[R], accuracy: f64, out: &mut BezPath) {
     Rough::fit(rings, accuracy).settle(out);
 }
 
 /// Appends the fit of one closed ring (last point not repeated) to `out`.
 pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
-    fit_rings(std::slice::from_ref(&ring.to_vec()), accuracy, out);
+    fit_rings(&[ring], accuracy, out);
 }
 
 /// A fit before its last two steps ([`relax`], [`refine`]), which move the joins and control
@@ -54,11 +54,11 @@ type FittedRun = (Vec<Point>, Vec<Piece>);
 
 impl Rough {
     /// The greedy fit of each closed ring (last point not repeated) within `accuracy`.
-    pub fn fit(rings: &[Vec<Point>], accuracy: f64) -> Rough {
+    pub fn fit<R: AsRef<[Point]>>(rings: &[R], accuracy: f64) -> Rough {
         let rings = rings
             .iter()
             .filter_map(|ring| {
-                let (start, runs) = sampled_runs(ring, accuracy)?;
+                let (start, runs) = sampled_runs(ring.as_ref(), accuracy)?;
                 let runs = runs
                     .into_iter()
                     .map(|s| {

@@ -408,17 +408,9 @@ pub fn total_key(x: f64) -> u64 {
 /// non-overlapping contours, holes reversed — a union) whose boxes are `boxes`; contours whose
 /// bounding boxes miss `p`'s are skipped, the rest clipped to that box. Measured by
 /// [`crate::boolean_area`], with an overlay only where that finds its crossings inconsistent.
-pub fn overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
-    overlap_area_with(p, rings, boxes, false)
-}
-
-/// [`overlap_area`] of a polygon `p` known to be simple ([`crate::simple::is_simple`]), whose
-/// edges need not be tested against each other ([`crate::boolean_area::simple_inside_area`]).
-pub fn simple_overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes) -> f64 {
-    overlap_area_with(p, rings, boxes, true)
-}
-
-fn overlap_area_with(p: &[Point], rings: &[Polygon], boxes: &RingBoxes, simple: bool) -> f64 {
+/// `simple`: `p` is known to be simple ([`crate::simple::is_simple`]), so its edges need not be
+/// tested against each other ([`crate::boolean_area::simple_inside_area`]).
+pub fn overlap_area(p: &[Point], rings: &[Polygon], boxes: &RingBoxes, simple: bool) -> f64 {
     let (px0, py0, px1, py1) = bbox(p);
     // Only the rings' part inside p's box (a margin wide) matters, and the measure's cost
     // grows with the glyph's whole outline otherwise. Clipping keeps every winding number
@@ -851,7 +843,7 @@ mod tests {
             }
             let (clipped, overlay) = (
                 triangle_overlap_area(&tri, &region),
-                overlap_area(&tri, &region, &RingBoxes::of(&region)),
+                overlap_area(&tri, &region, &RingBoxes::of(&region), false),
             );
             assert!(
                 (clipped - overlay).abs() < 1e-5 * signed_area(&tri).max(1.0),

@@ -44,14 +44,9 @@ impl Outline {
 
     /// The area of the polygon `p` inside the glyph ([`crate::geometry::overlap_area`], over
     /// the contours' run boxes).
-    pub fn overlap_area(&self, p: &[Point]) -> f64 {
-        crate::geometry::overlap_area(p, &self.contours, &self.boxes)
-    }
-
-    /// [`Outline::overlap_area`] of a polygon known to be simple
-    /// ([`crate::geometry::simple_overlap_area`]).
-    pub fn simple_overlap_area(&self, p: &[Point]) -> f64 {
-        crate::geometry::simple_overlap_area(p, &self.contours, &self.boxes)
+    /// `simple`: `p` is known to be simple.
+    pub fn overlap_area(&self, p: &[Point], simple: bool) -> f64 {
+        crate::geometry::overlap_area(p, &self.contours, &self.boxes, simple)
     }
 
     /// The contours clipped to the box `window`, every winding number inside it kept

@@ -75,28 +75,20 @@ const GROWN_OUTSIDE: f64 = 0.12;
 /// Whether a stroke polygon can stand as it is: simple, counter-clockwise and with no more
 /// than [`MAX_OUTSIDE`] of its area outside the glyph.
 fn fits_glyph(p: &[Point], glyph: &Outline) -> bool {
-    // Known simple, its edges are not tested against each other: the same area (instructions
-    // decomposing the first 150 SungtiL hanzi 8.696 G -> 8.637 G, callgrind).
-    is_simple(p) && outside_share_with(p, glyph, true) <= MAX_OUTSIDE
+    // Known simple, its edges are not tested against each other (instructions decomposing the
+    // first 150 SungtiL hanzi 8.696 G -> 8.637 G, callgrind).
+    is_simple(p) && outside_share(p, glyph, true) <= MAX_OUTSIDE
 }
 
 /// The share of the counter-clockwise polygon `p`'s area that lies outside the glyph (a union
-/// already, so neither side needs simplifying first); 1 for a polygon with no area.
-fn outside_share(p: &[Point], glyph: &Outline) -> f64 {
-    outside_share_with(p, glyph, false)
-}
-
-/// [`outside_share`]; `simple`: `p` is known to be simple.
-fn outside_share_with(p: &[Point], glyph: &Outline, simple: bool) -> f64 {
+/// already, so neither side needs simplifying first); 1 for a polygon with no area. `simple`:
+/// `p` is known to be simple ([`Outline::overlap_area`]).
+fn outside_share(p: &[Point], glyph: &Outline, simple: bool) -> f64 {
     let area = signed_area(p);
     if area <= 0.0 {
         return 1.0;
     }
-    let inside = if simple {
-        glyph.simple_overlap_area(p)
-    } else {
-        glyph.overlap_area(p)
-    };
+    let inside = glyph.overlap_area(p, simple);
     ((area - inside) / area).max(0.0)
 }
 

@@ -292,7 +292,7 @@ pub(super) fn fill_gaps(
 /// A stroke grown into a gap may be kept: it is counter-clockwise and has no more than
 /// [`GROWN_OUTSIDE`] of its area outside the glyph.
 fn fits_grown(p: &[Point], outline: &Outline) -> bool {
-    signed_area(p) > 0.0 && outside_share(p, outline) <= GROWN_OUTSIDE
+    signed_area(p) > 0.0 && outside_share(p, outline, false) <= GROWN_OUTSIDE
 }
 
 /// The parts of a glyph no stroke covers, as [`fill_gaps`] and [`stretch_ends`] read them:
@@ -351,7 +351,7 @@ pub(super) fn stretch_ends(
     // The stretched stroke `after` has little outside the glyph, and gains more of the glyph
     // than of its outside, against `before`.
     let closer = |before: &[Point], after: &[Point]| {
-        let inside = |p: &[Point]| outline.overlap_area(p);
+        let inside = |p: &[Point]| outline.overlap_area(p, false);
         let a1 = signed_area(after);
         let i1 = inside(after);
         if a1 <= 0.0 || a1 - i1 > GROWN_OUTSIDE * a1 {
@@ -604,7 +604,7 @@ pub(super) fn relocate_lost(
             strokes[s].len() >= 3
                 && area > 0.0
                 && area * LOST_OUTSIDE < before.outside
-                && outside_share(&strokes[s], outline) > LOST_OUTSIDE
+                && outside_share(&strokes[s], outline, false) > LOST_OUTSIDE
         })
         .collect();
     if lost.is_empty() {

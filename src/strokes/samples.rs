@@ -316,26 +316,31 @@ impl Edge {
 }
 
 /// A uniform grid over a box, each cell holding the items filed in it: the outline samples
-/// ([`SampleGrid`]) or the carried strokes' edges ([`EdgeGrid`]). Items are filed, then the
-/// grid is sealed ([`Grid::seal`]): every cell's items lie in one array, cell after cell, in
-/// the order they were filed, so that a query reads neighbouring cells from neighbouring
-/// memory (a vector per cell scattered them over the heap).
+/// ([`SampleGrid`]) or the carried strokes' edges ([`EdgeGrid`]). Every cell's items lie in
+/// one array, cell after cell, in the order they were filed, so that a query reads
+/// neighbouring cells from neighbouring memory (a vector per cell scattered them over the
+/// heap).
 struct Grid<T> {
     origin: Point,
     cell: f64,
     cols: usize,
     rows: usize,
-    /// Cell k's items are `items[start[k]..start[k + 1]]` once sealed.
+    /// Cell k's items are `items[start[k]..start[k + 1]]`.
     start: Vec<u32>,
     items: Vec<T>,
-    /// What was filed, by cell, before sealing.
-    filed: Vec<(u32, T)>,
 }
 
 impl<T: Clone> Grid<T> {
-    /// Empty cells `cell` units wide over the box (x0, y0, x1, y1), at most `max` a side; no
-    /// cells at all if the box is not finite (nothing to file).
-    fn over((x0, y0, x1, y1): (f64, f64, f64, f64), cell: f64, max: usize) -> Grid<T> {
+    /// Cells `cell` units wide over the box (x0, y0, x1, y1), at most `max` a side, each item
+    /// of `items` (with its box, from `lo` to `hi`) filed in every cell its box meets; no cells
+    /// at all if the box is not finite (nothing to file). The items are put in their cells by a
+    /// counting sort, which keeps the filing order within each.
+    fn new(
+        (x0, y0, x1, y1): (f64, f64, f64, f64),
+        cell: f64,
+        max: usize,
+        items: impl IntoIterator<Item = (Point, Point, T)>,
+    ) -> Grid<T> {
         let (origin, cols, rows) = if x0.is_finite() && x1.is_finite() {
             (
                 Point::new(x0, y0),
@@ -345,15 +350,44 @@ impl<T: Clone> Grid<T> {
         } else {
             (Point::ZERO, 0, 0)
         };
-        Grid {
+        let mut grid = Grid {
             origin,
             cell,
             cols,
             rows,
             start: vec![0; cols * rows + 1],
             items: Vec::new(),
-            filed: Vec::new(),
+        };
+        if grid.is_empty() {
+            return grid;
         }
+        let mut filed: Vec<(u32, T)> = Vec::new();
+        for (lo, hi, item) in items {
+            let ((cx0, cy0), (cx1, cy1)) = (grid.cell_of(lo), grid.cell_of(hi));
+            for cy in cy0..=cy1 {
+                for cx in cx0..=cx1 {
+                    filed.push(((cy * cols + cx) as u32, item.clone()));
+                }
+            }
+        }
+        let Some(first) = filed.first() else {
+            return grid;
+        };
+        for (k, _) in &filed {
+            grid.start[*k as usize + 1] += 1;
+        }
+        for k in 0..grid.start.len() - 1 {
+            grid.start[k + 1] += grid.start[k];
+        }
+        let mut at: Vec<u32> = grid.start[..grid.start.len() - 1].to_vec();
+        // Sized to take them; every entry is overwritten below.
+        grid.items = vec![first.1.clone(); filed.len()];
+        for (k, item) in filed {
+            let slot = &mut at[k as usize];
+            grid.items[*slot as usize] = item;
+            *slot += 1;
+        }
+        grid
     }
 
     fn is_empty(&self) -> bool {
@@ -366,39 +400,6 @@ impl<T: Clone> Grid<T> {
             cell_index(p.x, self.origin.x, self.cell, self.cols),
             cell_index(p.y, self.origin.y, self.cell, self.rows),
         )
-    }
-
-    /// Files `item` in every cell the box from `lo` to `hi` meets.
-    fn file(&mut self, lo: Point, hi: Point, item: T) {
-        let ((cx0, cy0), (cx1, cy1)) = (self.cell_of(lo), self.cell_of(hi));
-        for cy in cy0..=cy1 {
-            for cx in cx0..=cx1 {
-                self.filed
-                    .push(((cy * self.cols + cx) as u32, item.clone()));
-            }
-        }
-    }
-
-    /// Puts what was filed into its cells (a counting sort by cell, keeping the filing order
-    /// within each).
-    fn seal(&mut self) {
-        let filed = std::mem::take(&mut self.filed);
-        let Some(first) = filed.first() else { return };
-        self.start.iter_mut().for_each(|s| *s = 0);
-        for (k, _) in &filed {
-            self.start[*k as usize + 1] += 1;
-        }
-        for k in 0..self.start.len() - 1 {
-            self.start[k + 1] += self.start[k];
-        }
-        let mut at: Vec<u32> = self.start[..self.start.len() - 1].to_vec();
-        // Sized to take them; every entry is overwritten below.
-        self.items = vec![first.1.clone(); filed.len()];
-        for (k, item) in filed {
-            let slot = &mut at[k as usize];
-            self.items[*slot as usize] = item;
-            *slot += 1;
-        }
     }
 
     /// The items of cell k (column + row · cols).
@@ -427,21 +428,23 @@ pub(super) struct EdgeGrid(Grid<Edge>);
 
 impl EdgeGrid {
     pub(super) fn new(polys: &[Polygon], cell: f64) -> EdgeGrid {
-        let mut grid = Grid::over(crate::geometry::bbox(polys.iter().flatten()), cell, 1024);
-        if !grid.is_empty() {
-            for (s, poly) in polys.iter().enumerate() {
-                let n = poly.len();
-                for i in 0..n {
-                    let (a, b) = (poly[i], poly[(i + 1) % n]);
-                    let (lo, hi) = (
-                        Point::new(a.x.min(b.x), a.y.min(b.y)),
-                        Point::new(a.x.max(b.x), a.y.max(b.y)),
-                    );
-                    grid.file(lo, hi, Edge::new(a, b, s as u16, i as u32));
-                }
-            }
-            grid.seal();
-        }
+        let edges = polys.iter().enumerate().flat_map(|(s, poly)| {
+            let n = poly.len();
+            (0..n).map(move |i| {
+                let (a, b) = (poly[i], poly[(i + 1) % n]);
+                let (lo, hi) = (
+                    Point::new(a.x.min(b.x), a.y.min(b.y)),
+                    Point::new(a.x.max(b.x), a.y.max(b.y)),
+                );
+                (lo, hi, Edge::new(a, b, s as u16, i as u32))
+            })
+        });
+        let grid = Grid::new(
+            crate::geometry::bbox(polys.iter().flatten()),
+            cell,
+            1024,
+            edges,
+        );
         EdgeGrid(grid)
     }
 
@@ -558,14 +561,14 @@ pub(super) struct SampleGrid(Grid<u32>);
 
 impl SampleGrid {
     pub(super) fn new(samples: &Samples, cell: f64) -> SampleGrid {
-        let mut grid = Grid::over(crate::geometry::bbox(&samples.pts), cell, 4096);
-        if !grid.is_empty() {
-            for (i, &p) in samples.pts.iter().enumerate() {
-                grid.file(p, p, i as u32);
-            }
-            grid.seal();
-        }
-        SampleGrid(grid)
+        let pts = samples.pts.iter().enumerate();
+        let filed = pts.map(|(i, &p)| (p, p, i as u32));
+        SampleGrid(Grid::new(
+            crate::geometry::bbox(&samples.pts),
+            cell,
+            4096,
+            filed,
+        ))
     }
 
     /// Calls `f` with every sample in the cells within `r` of `p` (a superset of the samples
