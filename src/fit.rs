@@ -185,9 +185,16 @@ fn quad_fits(samples: &[Point], u: &[f64], p0: Point, p1: Point, p2: Point, a2: 
 /// samples' parameters on it.
 ///
 /// Control point: least squares over the samples, at their chord-length parameters, then once
-/// more at the parameters of their nearest points on the first fit. Unlike the meeting point of
-/// the end tangents it centres the error on the data instead of leaving the curve on one side
-/// (which would shrink or swell every stroke).
+/// more at parameters one Newton step nearer their nearest points on the first fit (the
+/// reparameterisation of Schneider's curve fitting, Graphics Gems 1990). Unlike the meeting
+/// point of the end tangents it centres the error on the data instead of leaving the curve on
+/// one side (which would shrink or swell every stroke).
+///
+/// One step against the nearest points themselves (up to four steps), measured with `zimorph
+/// bench morph` on all GB2312: outline CPU −33 % (SungtiL → FandolHei); whole `morph -t 0.5`
+/// −5.2 % and −2.3 % CPU (SungtiL → FandolHei, KaitiM → WenQuanYi; the two builds side by side
+/// on one thread each); points per glyph, size and fold-overs the same, endpoint fidelity the
+/// same to four places but KaitiM's p5 at t = 0 (0.9829 → 0.9828).
 fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>)> {
     let mut u = vec![0.0; span.len()];
     for k in 1..span.len() {
@@ -212,7 +219,7 @@ fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>
     let p1 = solve(&u)?;
     let last = span.len() - 1;
     for k in 1..last {
-        u[k] = closest(p0, p1, p2, span[k], u[k]).0;
+        u[k] = newton_steps(p0, p1, p2, span[k], u[k], 1).0;
     }
     let p1 = solve(&u)?;
     Some((p1, u))
@@ -223,11 +230,17 @@ fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>
 /// parameters start each search close): at most four, fewer once a step moves t by less than
 /// 1e-10. Any point of the curve bounds the true distance from above, so an accuracy check
 /// made with it errs on the safe side.
-fn closest(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64) -> (f64, f64) {
+fn closest(p0: Point, p1: Point, p2: Point, p: Point, t: f64) -> (f64, f64) {
+    newton_steps(p0, p1, p2, p, t, 4)
+}
+
+/// [`closest`] with at most `steps` Newton steps: the parameter it reaches and the squared
+/// distance there.
+fn newton_steps(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64, steps: usize) -> (f64, f64) {
     let (a, b, c) = (p0.to_vec2(), p1.to_vec2(), p2.to_vec2());
     let dd = (c - b * 2.0 + a) * 2.0; // second derivative
     let eval = |t: f64| a * ((1.0 - t) * (1.0 - t)) + b * (2.0 * t * (1.0 - t)) + c * (t * t);
-    for _ in 0..4 {
+    for _ in 0..steps {
         let r = eval(t) - p.to_vec2();
         let d1 = (b - a) * (2.0 * (1.0 - t)) + (c - b) * (2.0 * t);
         let den = d1.hypot2() + r.dot(dd);
