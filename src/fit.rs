@@ -194,7 +194,8 @@ fn quad_fits(samples: &[Point], u: &[f64], p0: Point, p1: Point, p2: Point, a2: 
 /// bench morph` on all GB2312: outline CPU −33 % (SungtiL → FandolHei); whole `morph -t 0.5`
 /// −5.2 % and −2.3 % CPU (SungtiL → FandolHei, KaitiM → WenQuanYi; the two builds side by side
 /// on one thread each); points per glyph, size and fold-overs the same, endpoint fidelity the
-/// same to four places but KaitiM's p5 at t = 0 (0.9829 → 0.9828).
+/// same to four places but KaitiM's p5 at t = 0 (0.9829 → 0.9828; its symbols' min at t = 1
+/// 0.9774 → 0.9763).
 fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>)> {
     let mut u = vec![0.0; span.len()];
     for k in 1..span.len() {
