@@ -14,7 +14,9 @@
 //! as wide); responsibilities below exp(−15) are not computed (most pairs, once σ shrinks);
 //! and the non-rigid solve uses a low-rank kernel (the paper's §5 low-rank approximation, here
 //! a pivoted Cholesky factor G ≈ LLᵀ rather than the leading eigenvectors, which cost O(M³) to
-//! find) with the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³).
+//! find) with the Woodbury identity, so each iteration costs O(M·k²) rather than O(M³). The
+//! field returned is that low-rank kernel's own (the Nyström extension: a sum of the k pivots'
+//! Gaussians), so no M×M system is solved at all, and carrying a point costs k Gaussians, not M.
 
 use kurbo::{Point, Vec2};
 use nalgebra::{DMatrix, Matrix2};
@@ -195,8 +197,8 @@ pub fn fast_exp(x: f32) -> f32 {
 
 /// e^x for −700 < x ≤ 0 to about 1e-15 relative, as libm's is: the degree-13 Taylor polynomial
 /// (lnⁿ2 / n!) in [`exp_by`]'s scheme. Unlike libm's it is inlined, so a loop of it
-/// vectorises; the deformation field needs the full precision (its weights solve an
-/// ill-conditioned system exactly).
+/// vectorises; the deformation field needs the full precision (its weights come from a
+/// triangular solve whose last pivots can be small, so its Gaussians' terms can cancel).
 #[inline(always)]
 pub fn fine_exp(x: f64) -> f64 {
     const C: [f64; 14] = {
@@ -610,13 +612,19 @@ fn mul2_add(a: &DMatrix<f64>, z: &DMatrix<f64>, x: &mut [f64], y: &mut [f64]) {
 }
 
 /// A low-rank factor L (M×r, r ≤ `rank`) with G ≈ LLᵀ, for a symmetric positive
-/// semi-definite G: Cholesky with the largest remaining diagonal as pivot, stopped at `rank`
-/// columns or once the remaining diagonal sums to less than 1e-10 of G's trace. The Gaussian
-/// kernel's spectrum falls off quickly, so a few dozen columns carry it; this costs O(M·r²)
-/// where an eigendecomposition costs O(M³).
-fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
-    let m = g.nrows();
-    let mut diag: Vec<f64> = (0..m).map(|i| g[(i, i)]).collect();
+/// semi-definite G, and the pivots it took: Cholesky with the largest remaining diagonal as
+/// pivot, stopped at `rank` columns or once the remaining diagonal sums to less than 1e-10 of
+/// G's trace. The Gaussian kernel's spectrum falls off quickly, so a few dozen columns carry it;
+/// this costs O(M·r²) where an eigendecomposition costs O(M³). G is read as its diagonal and,
+/// through `column(p, out)`, the pivots' columns alone (r of the M).
+fn pivoted_cholesky(
+    diag: &[f64],
+    mut column: impl FnMut(usize, &mut [f64]),
+    rank: usize,
+) -> (DMatrix<f64>, Vec<usize>) {
+    let m = diag.len();
+    let mut pivots = Vec::with_capacity(rank.min(m));
+    let mut diag = diag.to_vec();
     let stop = 1e-10 * diag.iter().sum::<f64>();
     let mut l = DMatrix::<f64>::zeros(m, rank.min(m));
     let mut r = 0;
@@ -634,7 +642,7 @@ fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
         // column order, a whole column at a time (contiguous, so the loop vectorises).
         let (done, rest) = l.as_mut_slice().split_at_mut(r * m);
         let col_r = &mut rest[..m];
-        col_r.copy_from_slice(&g.as_slice()[p * m..(p + 1) * m]);
+        column(p, col_r);
         for col in done.chunks_exact(m) {
             let lp = col[p];
             for (vi, li) in col_r.iter_mut().zip(col) {
@@ -646,9 +654,21 @@ fn pivoted_cholesky(g: &DMatrix<f64>, rank: usize) -> DMatrix<f64> {
             *d -= *vi * *vi;
         }
         diag[p] = 0.0;
+        pivots.push(p);
         r += 1;
     }
-    l.columns(0, r.max(1)).into_owned()
+    (l.columns(0, r.max(1)).into_owned(), pivots)
+}
+
+/// [`pivoted_cholesky`] of a matrix held whole.
+#[cfg(test)]
+fn pivoted_cholesky_of(g: &DMatrix<f64>, rank: usize) -> (DMatrix<f64>, Vec<usize>) {
+    let diag: Vec<f64> = (0..g.nrows()).map(|i| g[(i, i)]).collect();
+    pivoted_cholesky(
+        &diag,
+        |p, out| out.copy_from_slice(g.column(p).as_slice()),
+        rank,
+    )
 }
 
 fn initial_sigma2(x: &[Vec2], y: &[Vec2]) -> f64 {
@@ -742,17 +762,14 @@ pub fn nonrigid(
     }
     let (c, s, xs, ys) = normalise(x, y);
     let kb = -0.5 / (params.beta * params.beta);
-    // Symmetric: each exponential taken once, for the entry below the diagonal and mirrored.
-    let mut g = DMatrix::from_element(m, m, 1.0);
-    for j in 0..m {
-        for i in j + 1..m {
-            let v = (kb * (ys[i] - ys[j]).hypot2()).exp();
-            g[(i, j)] = v;
-            g[(j, i)] = v;
+    // Low-rank kernel G ≈ LLᵀ (pivoted Cholesky, rank ≤ k): of G = exp(−‖y_i − y_j‖²/2β²),
+    // whose diagonal is 1, only the pivots' columns are made.
+    let column = |p: usize, out: &mut [f64]| {
+        for (o, y) in out.iter_mut().zip(&ys) {
+            *o = (kb * (*y - ys[p]).hypot2()).exp();
         }
-    }
-    // Low-rank kernel G ≈ LLᵀ (pivoted Cholesky, rank ≤ k).
-    let l = pivoted_cholesky(&g, params.rank.clamp(1, m));
+    };
+    let (l, pivots) = pivoted_cholesky(&vec![1.0; m], column, params.rank.clamp(1, m));
     let k = l.ncols();
     let lt = l.transpose();
 
@@ -799,32 +816,32 @@ pub fn nonrigid(
             moved,
         ))
     });
-    // The iterations used the low-rank kernel; for the field to reproduce T exactly at Y with
-    // the exact kernel, re-solve G·W' = T − Y once (a tiny ridge keeps G positive definite).
-    let disp = DMatrix::from_fn(m, 2, |i, c| {
-        if c == 0 {
-            ty[i].x - ys[i].x
-        } else {
-            ty[i].y - ys[i].y
+    // The field the iterations fitted, T = Y + L·(LᵀW), carried everywhere: L's columns are
+    // G's pivot columns G(·, Y_p) times L_p⁻ᵀ (L_p: L's pivot rows, lower triangular), so
+    // L·(LᵀW) = G(·, Y_p)·A with L_pᵀ·A = LᵀW, a field of the pivots' Gaussians alone (the
+    // Nyström extension of the low-rank kernel). It moves Y onto T as the iterations did.
+    //
+    // Against the exact kernel's field (G·W' = T − Y solved with a ridge of 1e-8, M Gaussians
+    // to carry a point): instructions decomposing the first 150 hanzi −3.9 % (WenQuanYi) and
+    // −3.5 % (SungtiL), callgrind; reconstruction IoU of all GB2312 hanzi the same to four
+    // places but p5 WenQuanYi 0.9574 → 0.9575, FandolHei 0.9589 → 0.9590 and the SungtiL mean
+    // 0.9784 → 0.9783; KaitiM's strokes against the template the same (0.9819).
+    let lw = tr_mul2(&lt, &w.0, &w.1);
+    let mut a = vec![Vec2::ZERO; pivots.len()];
+    for r in (0..pivots.len()).rev() {
+        let mut v = Vec2::new(lw[(r, 0)], lw[(r, 1)]);
+        for (c, ac) in a.iter().enumerate().skip(r + 1) {
+            v -= *ac * l[(pivots[c], r)];
         }
-    });
-    let mut greg = g;
-    for i in 0..m {
-        greg[(i, i)] += 1e-8;
+        a[r] = v / l[(pivots[r], r)];
     }
-    let w_exact = greg
-        .cholesky()
-        .map(|ch| ch.solve(&disp))
-        .unwrap_or_else(|| DMatrix::from_fn(m, 2, |i, c| if c == 0 { w.0[i] } else { w.1[i] }));
     let moved: Vec<Point> = ty.iter().map(|v| (*v * s + c).to_point()).collect();
     let def = Deformation {
         centre: c,
         scale: s,
         beta: params.beta,
-        y: ys,
-        w: (0..m)
-            .map(|i| Vec2::new(w_exact[(i, 0)], w_exact[(i, 1)]))
-            .collect(),
+        y: pivots.iter().map(|&p| ys[p]).collect(),
+        w: a,
     };
     (def, moved, stats)
 }
@@ -955,8 +972,8 @@ mod tests {
         // A rank-3 matrix is reproduced exactly, with three columns.
         let a = DMatrix::from_fn(12, 3, |i, j| ((i * 7 + j * 3) % 5) as f64 - 1.5);
         let low = &a * a.transpose();
-        let l = pivoted_cholesky(&low, 10);
-        assert_eq!(l.ncols(), 3);
+        let (l, pivots) = pivoted_cholesky_of(&low, 10);
+        assert_eq!((l.ncols(), pivots.len()), (3, 3));
         assert!((&l * l.transpose() - &low).norm() < 1e-9 * low.norm());
         // A Gaussian kernel on a spread of points: rank 40 leaves a tiny remainder.
         let y: Vec<Point> = grid(10)
@@ -964,10 +981,20 @@ mod tests {
             .map(|p| (p.to_vec2() / 160.0).to_point())
             .collect();
         let g = DMatrix::from_fn(100, 100, |i, j| (-0.5 * (y[i] - y[j]).hypot2()).exp());
-        let l = pivoted_cholesky(&g, 40);
+        let (l, pivots) = pivoted_cholesky_of(&g, 40);
         assert_eq!(l.ncols(), 40);
         let err = (&l * l.transpose() - &g).norm() / g.norm();
         assert!(err < 1e-6, "relative error {err}");
+        // The pivot rows are lower triangular and the pivot columns of G are reproduced
+        // exactly, G(·, Y_p) = L·L_pᵀ: the Nyström field the non-rigid registration carries.
+        for (r, &p) in pivots.iter().enumerate() {
+            assert!((r + 1..40).all(|c| l[(p, c)].abs() < 1e-12), "row {r}");
+            let col = &l * l.row(p).transpose();
+            assert!(
+                (col - g.column(p)).norm() < 1e-12 * g.column(p).norm(),
+                "column {r}"
+            );
+        }
     }
 
     #[test]
