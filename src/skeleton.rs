@@ -77,39 +77,53 @@ fn key(a: u32, b: u32) -> (u32, u32) {
 /// triangles' centres, numbered densely (edges first, in order of their corner indices; then
 /// centres, in triangle order), so that every walk below visits them in a fixed order.
 pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
-    // Internal edges: a triangle edge that a second triangle shares, found by sorting. Each
-    // side is packed into one integer (its corners, low first, then its own index), which
-    // sorts as the triple does and compares in a few instructions.
-    let mut packed: Vec<u128> = Vec::with_capacity(tris.len() * 3);
+    // Internal edges: a triangle side that a second triangle shares. The sides are put in the
+    // order of (low corner, high corner, side index) by bucketing them by their low corner (a
+    // counting sort) and sorting each bucket, a corner's few sides, by the rest: the order one
+    // sort of all of them gives, in linear time.
+    let n = pts.len();
+    let mut start = vec![0u32; n + 1];
+    for tri in tris {
+        for k in 0..3 {
+            start[key(tri[k], tri[(k + 1) % 3]).0 as usize + 1] += 1;
+        }
+    }
+    for a in 0..n {
+        start[a + 1] += start[a];
+    }
+    let mut sides: Vec<(u32, u32)> = vec![(0, 0); tris.len() * 3];
+    let mut fill = start.clone();
     for (t, tri) in tris.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = key(tri[k], tri[(k + 1) % 3]);
-            packed.push((a as u128) << 64 | (b as u128) << 32 | (t * 3 + k) as u128);
+            sides[fill[a as usize] as usize] = (b, (t * 3 + k) as u32);
+            fill[a as usize] += 1;
         }
     }
-    packed.sort_unstable();
-    let corners = |v: u128| ((v >> 64) as u32, (v >> 32) as u32);
-    let side = |v: u128| v as u32 as usize;
     const NONE: u32 = u32::MAX;
     // Per triangle side (t·3 + k): the node of its internal edge, or NONE.
     let mut side_node = vec![NONE; tris.len() * 3];
     let mut pos: Vec<Point> = Vec::new();
     let mut width: Vec<f64> = Vec::new();
-    let mut i = 0;
-    while i < packed.len() {
-        let mut j = i + 1;
-        while j < packed.len() && packed[j] >> 32 == packed[i] >> 32 {
-            j += 1;
+    for a in 0..n {
+        let bucket = &mut sides[start[a] as usize..start[a + 1] as usize];
+        bucket.sort_unstable();
+        let mut i = 0;
+        while i < bucket.len() {
+            let mut j = i + 1;
+            while j < bucket.len() && bucket[j].0 == bucket[i].0 {
+                j += 1;
+            }
+            if j - i == 2 {
+                let (pa, pb) = (pts[a], pts[bucket[i].0 as usize]);
+                let id = pos.len() as u32;
+                pos.push(pa.midpoint(pb));
+                width.push((pa - pb).hypot());
+                side_node[bucket[i].1 as usize] = id;
+                side_node[bucket[i + 1].1 as usize] = id;
+            }
+            i = j;
         }
-        if j - i == 2 {
-            let (a, b) = corners(packed[i]);
-            let id = pos.len() as u32;
-            pos.push(pts[a as usize].midpoint(pts[b as usize]));
-            width.push((pts[a as usize] - pts[b as usize]).hypot());
-            side_node[side(packed[i])] = id;
-            side_node[side(packed[i + 1])] = id;
-        }
-        i = j;
     }
     let edge_nodes = pos.len();
     // Adjacency: no node has more than three neighbours.
