@@ -333,6 +333,10 @@ impl Interpolator {
         if let Some(c) = &self.chol {
             c.solve_in_place(x.as_mut());
         }
+        // Vertices in no triangle (not solved for, nor a component's first) move linearly.
+        let linear: Vec<usize> = (0..n)
+            .filter(|&v| self.column[v].is_none() && !self.components.iter().any(|c| c[0] == v))
+            .collect();
         ts.iter()
             .enumerate()
             .map(|(j, &t)| {
@@ -342,8 +346,7 @@ impl Interpolator {
                         None => self.source[v],
                     })
                     .collect();
-                // Each component's centroid moves linearly; vertices in no triangle move
-                // linearly.
+                // Each component's centroid moves linearly.
                 for comp in &self.components {
                     let k = comp.len() as f64;
                     let mean =
@@ -354,10 +357,8 @@ impl Interpolator {
                         out[v] += shift;
                     }
                 }
-                for v in 0..n {
-                    if self.column[v].is_none() && !self.components.iter().any(|c| c[0] == v) {
-                        out[v] = self.source[v].lerp(self.target[v], t);
-                    }
+                for &v in &linear {
+                    out[v] = self.source[v].lerp(self.target[v], t);
                 }
                 out
             })

@@ -32,11 +32,6 @@ pub fn fit_rings<R: AsRef<[Point]>>(rings: &[R], accuracy: f64, out: &mut BezPat
     Rough::fit(rings, accuracy).settle(out);
 }
 
-/// Appends the fit of one closed ring (last point not repeated) to `out`.
-pub fn fit_ring(ring: &[Point], accuracy: f64, out: &mut BezPath) {
-    fit_rings(&[ring], accuracy, out);
-}
-
 /// A fit before its last two steps ([`relax`], [`refine`]), which move the joins and control
 /// points but keep every piece: it has the settled fit's segments for the cost of the greedy
 /// fit alone. The morph counts a glyph's points on it to choose the accuracy, and settles it
@@ -220,7 +215,7 @@ fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>
     let p1 = solve(&u)?;
     let last = span.len() - 1;
     for k in 1..last {
-        u[k] = newton_steps(p0, p1, p2, span[k], u[k], 1).0;
+        u[k] = newton_steps(p0, p1, p2, span[k], u[k], 1);
     }
     let p1 = solve(&u)?;
     Some((p1, u))
@@ -232,17 +227,24 @@ fn quad_through(span: &[Point], p0: Point, p2: Point) -> Option<(Point, Vec<f64>
 /// 1e-10. Any point of the curve bounds the true distance from above, so an accuracy check
 /// made with it errs on the safe side.
 fn closest(p0: Point, p1: Point, p2: Point, p: Point, t: f64) -> (f64, f64) {
-    newton_steps(p0, p1, p2, p, t, 4)
+    let t = newton_steps(p0, p1, p2, p, t, 4);
+    (t, (quad_at(p0, p1, p2, t) - p.to_vec2()).hypot2())
 }
 
-/// [`closest`] with at most `steps` Newton steps: the parameter it reaches and the squared
-/// distance there.
-fn newton_steps(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64, steps: usize) -> (f64, f64) {
+/// The quadratic (p0, p1, p2) at `t`, in Bernstein form.
+fn quad_at(p0: Point, p1: Point, p2: Point, t: f64) -> Vec2 {
+    p0.to_vec2() * ((1.0 - t) * (1.0 - t))
+        + p1.to_vec2() * (2.0 * t * (1.0 - t))
+        + p2.to_vec2() * (t * t)
+}
+
+/// The parameter [`closest`]'s Newton steps reach from `t`, with at most `steps` of them (the
+/// greedy fit's reparameterisation takes one, and needs no distance).
+fn newton_steps(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64, steps: usize) -> f64 {
     let (a, b, c) = (p0.to_vec2(), p1.to_vec2(), p2.to_vec2());
     let dd = (c - b * 2.0 + a) * 2.0; // second derivative
-    let eval = |t: f64| a * ((1.0 - t) * (1.0 - t)) + b * (2.0 * t * (1.0 - t)) + c * (t * t);
     for _ in 0..steps {
-        let r = eval(t) - p.to_vec2();
+        let r = quad_at(p0, p1, p2, t) - p.to_vec2();
         let d1 = (b - a) * (2.0 * (1.0 - t)) + (c - b) * (2.0 * t);
         let den = d1.hypot2() + r.dot(dd);
         if den.abs() < 1e-12 {
@@ -255,7 +257,7 @@ fn newton_steps(p0: Point, p1: Point, p2: Point, p: Point, mut t: f64, steps: us
             break;
         }
     }
-    (t, (eval(t) - p.to_vec2()).hypot2())
+    t
 }
 
 /// The points [`refine`] solves for, numbered along the run: each quadratic's control point,
@@ -621,7 +623,7 @@ mod tests {
     fn a_sampled_circle_becomes_a_few_quadratics_through_its_points() {
         let ring = circle(200.0, 150);
         let mut path = BezPath::new();
-        fit_ring(&ring, 0.5, &mut path);
+        fit_rings(&[&ring], 0.5, &mut path);
         let segs = path.segments().count();
         assert!(segs <= 16, "{segs} segments for a circle");
         let d = max_distance_to(&path, &ring);
@@ -746,7 +748,7 @@ mod tests {
         }
         ring.push(Point::new(-100.0, -100.0 + 1e-4)); // a near-duplicate is merged
         let mut path = BezPath::new();
-        fit_ring(&ring, 0.5, &mut path);
+        fit_rings(&[&ring], 0.5, &mut path);
         let ends: Vec<Point> = path.segments().map(|s| s.end()).collect();
         for c in [(-100.0, -100.0), (100.0, -100.0)] {
             let c = Point::new(c.0, c.1);

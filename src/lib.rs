@@ -18,6 +18,7 @@ pub mod arap;
 pub mod atomic;
 pub mod bench;
 pub mod boolean_area;
+pub mod buckets;
 pub mod charset;
 pub mod compare;
 pub mod convert;

@@ -700,9 +700,11 @@ impl<'a> Morph<'a> {
                     .into_iter()
                     .map(|r| r.into_iter().map(|q| to_out * q).collect())
                     .collect();
+                // Accuracies are per 1000 units per em.
+                let units = |accuracy: f64| accuracy * self.upem as f64 / 1000.0;
                 let fit = |accuracy: f64| {
                     let mut path = BezPath::new();
-                    fit_rings(&rings, accuracy * self.upem as f64 / 1000.0, &mut path);
+                    fit_rings(&rings, units(accuracy), &mut path);
                     path
                 };
                 match self.accuracy {
@@ -712,7 +714,7 @@ impl<'a> Morph<'a> {
                         // which has the same pieces; the glyph is settled only at the accuracy
                         // it keeps (outline stage instructions -6 %, the fonts-test SungtiL ->
                         // FandolHei morph, callgrind).
-                        let rough = Rough::fit(&rings, FIT_ACCURACY * self.upem as f64 / 1000.0);
+                        let rough = Rough::fit(&rings, units(FIT_ACCURACY));
                         let budget = lerp(points.0 as f64, points.1 as f64, t);
                         match finer_accuracy(point_count(&rough.path()), budget, FIT_ACCURACY) {
                             Some(a) => (fit(a), Some(a)),

@@ -82,24 +82,14 @@ pub fn chordal_axis(pts: &[Point], tris: &[[u32; 3]]) -> Skeleton {
     // counting sort) and sorting each bucket, a corner's few sides, by the rest: the order one
     // sort of all of them gives, in linear time.
     let n = pts.len();
-    let mut start = vec![0u32; n + 1];
-    for tri in tris {
-        for k in 0..3 {
-            start[key(tri[k], tri[(k + 1) % 3]).0 as usize + 1] += 1;
-        }
-    }
-    for a in 0..n {
-        start[a + 1] += start[a];
-    }
-    let mut sides: Vec<(u32, u32)> = vec![(0, 0); tris.len() * 3];
-    let mut fill = start.clone();
-    for (t, tri) in tris.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = key(tri[k], tri[(k + 1) % 3]);
-            sides[fill[a as usize] as usize] = (b, (t * 3 + k) as u32);
-            fill[a as usize] += 1;
-        }
-    }
+    let filed: Vec<(u32, (u32, u32))> = (0..tris.len() * 3)
+        .map(|side| {
+            let tri = tris[side / 3];
+            let (a, b) = key(tri[side % 3], tri[(side % 3 + 1) % 3]);
+            (a, (b, side as u32))
+        })
+        .collect();
+    let (start, mut sides) = crate::buckets::buckets(n, filed);
     const NONE: u32 = u32::MAX;
     // Per triangle side (t·3 + k): the node of its internal edge, or NONE.
     let mut side_node = vec![NONE; tris.len() * 3];

@@ -334,7 +334,7 @@ impl<T: Clone> Grid<T> {
     /// Cells `cell` units wide over the box (x0, y0, x1, y1), at most `max` a side, each item
     /// of `items` (with its box, from `lo` to `hi`) filed in every cell its box meets; no cells
     /// at all if the box is not finite (nothing to file). The items are put in their cells by a
-    /// counting sort, which keeps the filing order within each.
+    /// counting sort ([`crate::buckets::buckets`]), which keeps the filing order within each.
     fn new(
         (x0, y0, x1, y1): (f64, f64, f64, f64),
         cell: f64,
@@ -370,23 +370,7 @@ impl<T: Clone> Grid<T> {
                 }
             }
         }
-        let Some(first) = filed.first() else {
-            return grid;
-        };
-        for (k, _) in &filed {
-            grid.start[*k as usize + 1] += 1;
-        }
-        for k in 0..grid.start.len() - 1 {
-            grid.start[k + 1] += grid.start[k];
-        }
-        let mut at: Vec<u32> = grid.start[..grid.start.len() - 1].to_vec();
-        // Sized to take them; every entry is overwritten below.
-        grid.items = vec![first.1.clone(); filed.len()];
-        for (k, item) in filed {
-            let slot = &mut at[k as usize];
-            grid.items[*slot as usize] = item;
-            *slot += 1;
-        }
+        (grid.start, grid.items) = crate::buckets::buckets(cols * rows, filed);
         grid
     }
 
