@@ -72,6 +72,17 @@ const MAX_OUTSIDE: f64 = 0.18;
 /// outside the glyph (as a share of what it gains inside, or of its area).
 const GROWN_OUTSIDE: f64 = 0.12;
 
+/// A hash of a polygon's coordinates (their bits), for telling candidates apart quickly.
+fn fingerprint(p: &[Point]) -> u64 {
+    use std::hash::Hasher;
+    let mut h = rustc_hash::FxHasher::default();
+    for q in p {
+        h.write_u64(q.x.to_bits());
+        h.write_u64(q.y.to_bits());
+    }
+    h.finish()
+}
+
 /// Whether a stroke polygon can stand as it is: simple, counter-clockwise and with no more
 /// than [`MAX_OUTSIDE`] of its area outside the glyph.
 fn fits_glyph(p: &[Point], glyph: &Outline) -> bool {
@@ -461,16 +472,24 @@ fn register_and_fit(
         let normals = vertex_normals(c);
         // Snap a point to the stroke's own samples (normal-aware); returns the sample index.
         // Every fit of the stroke snaps the same anchors again: the answers are kept.
+        // The stroke's samples are read from one array of their own, in sample order.
         let snapped: std::cell::RefCell<Vec<(Point, Vec2, Option<usize>)>> = Default::default();
+        let own_samples: Vec<(Point, Vec2, usize)> = by_stroke[s]
+            .iter()
+            .map(|&i| (samples.pts[i], samples.normal[i], i))
+            .collect();
         let snap = |p: Point, nrm: Vec2| -> Option<usize> {
             if let Some(&(_, _, i)) = snapped.borrow().iter().find(|e| e.0 == p && e.1 == nrm) {
                 return i;
             }
             let mut best: Option<(f64, usize)> = None;
-            for &i in &by_stroke[s] {
-                let d2 = (samples.pts[i] - p).hypot2();
-                let agree = samples.normal[i].dot(nrm);
-                if d2 > SNAP_DISTANCE * SNAP_DISTANCE || agree < 0.3 {
+            for &(q, normal, i) in &own_samples {
+                let d2 = (q - p).hypot2();
+                if d2 > SNAP_DISTANCE * SNAP_DISTANCE {
+                    continue;
+                }
+                let agree = normal.dot(nrm);
+                if agree < 0.3 {
                     continue;
                 }
                 let cost = d2.sqrt() + 10.0 * (1.0 - agree);
@@ -507,9 +526,16 @@ fn register_and_fit(
         // The same candidate is often judged twice (when chosen, and again below, or in both of
         // the fits below); the last few verdicts are kept, since the area measure behind them
         // is the costly part.
-        let verdicts: std::cell::RefCell<Vec<(Vec<Point>, bool)>> = Default::default();
+        // Each is filed with a fingerprint of its points, so that a lookup compares whole
+        // candidates (which share most of their points) only where the fingerprints agree.
+        let verdicts: std::cell::RefCell<Vec<(u64, Vec<Point>, bool)>> = Default::default();
         let ok = |p: &[Point]| {
-            if let Some((_, v)) = verdicts.borrow().iter().find(|(q, _)| q == p) {
+            let key = fingerprint(p);
+            if let Some((.., v)) = verdicts
+                .borrow()
+                .iter()
+                .find(|(k, q, _)| *k == key && q == p)
+            {
                 return *v;
             }
             let v = fits_glyph(p, outline);
@@ -517,7 +543,7 @@ fn register_and_fit(
             if cache.len() >= 8 {
                 cache.remove(0);
             }
-            cache.push((p.to_vec(), v));
+            cache.push((key, p.to_vec(), v));
             v
         };
         let in_glyph = |p: Point| glyph.winding(p) != 0;

@@ -125,12 +125,24 @@ fn local_outline(
 /// counter's corner.
 pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     let corners = sharp_corners(outline);
+    // Each stroke's box, grown as its vertices move onto corners (a box that holds the stroke
+    // is all the test needs): a point outside it is not covered, without a winding count.
+    let mut boxes: Vec<(f64, f64, f64, f64)> =
+        strokes.iter().map(|s| crate::geometry::bbox(s)).collect();
+    let in_box = |(x0, y0, x1, y1): (f64, f64, f64, f64), p: Point| {
+        (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y)
+    };
     let covers = |poly: &[Point], p: Point| crate::triangulate::winding(&[poly], p) != 0;
     let mut simple: Vec<Option<bool>> = vec![None; strokes.len()];
     // A vertex placed on one corner keeps it.
     let mut placed: Vec<(usize, usize)> = Vec::new();
     for &(q, convex, probe) in &corners {
-        if !convex || strokes.iter().any(|s| covers(s, probe)) {
+        if !convex
+            || strokes
+                .iter()
+                .zip(&boxes)
+                .any(|(s, &b)| in_box(b, probe) && covers(s, probe))
+        {
             continue;
         }
         // The nearest vertices of any stroke within reach.
@@ -163,6 +175,8 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         }
         let Some((_, s, v)) = best else { continue };
         strokes[s][v] = q;
+        let (x0, y0, x1, y1) = boxes[s];
+        boxes[s] = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
         placed.push((s, v));
     }
     for &(q, convex, probe) in &corners {
@@ -171,9 +185,9 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         }
         for s in 0..strokes.len() {
             let poly = &strokes[s];
-            let (x0, y0, x1, y1) = crate::geometry::bbox(poly);
-            let in_box = (x0..=x1).contains(&probe.x) && (y0..=y1).contains(&probe.y);
-            if !in_box || !covers(poly, probe) || !*simple[s].get_or_insert_with(|| is_simple(poly))
+            if !in_box(boxes[s], probe)
+                || !covers(poly, probe)
+                || !*simple[s].get_or_insert_with(|| is_simple(poly))
             {
                 continue;
             }
@@ -202,6 +216,8 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             let Some((_, v)) = best else { continue };
             if stays_simple(poly, v, q) {
                 strokes[s][v] = q;
+                let (x0, y0, x1, y1) = boxes[s];
+                boxes[s] = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
                 placed.push((s, v));
             }
         }
