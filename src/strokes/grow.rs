@@ -127,8 +127,7 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     let corners = sharp_corners(outline);
     // Each stroke's box, grown as its vertices move onto corners (a box that holds the stroke
     // is all the test needs): a point outside it is not covered, without a winding count.
-    let mut boxes: Vec<(f64, f64, f64, f64)> =
-        strokes.iter().map(|s| crate::geometry::bbox(s)).collect();
+    let mut boxes: Vec<(f64, f64, f64, f64)> = strokes.iter().map(crate::geometry::bbox).collect();
     let in_box = |(x0, y0, x1, y1): (f64, f64, f64, f64), p: Point| {
         (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y)
     };
