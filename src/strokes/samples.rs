@@ -299,19 +299,19 @@ impl Edge {
     }
 
     /// Squared distance from `p`: to the nearest point a + t·ab, t = (p − a)·ab / |ab|²
-    /// clamped to [0, 1]. Where the projection falls beyond an end (most of the edges a query
-    /// meets) that end is the nearest point, and the division is not made; the distance is
-    /// the one the clamped t gives.
+    /// clamped to [0, 1]. Without branches: which of the three cases holds (beyond either
+    /// end, or between) varies from one edge of a query to the next, so a branch on it is
+    /// mispredicted often. The clamped t gives the ends exactly (a + ab·0 = a, a + ab·1 =
+    /// a + ab), and a point edge (ab = 0) its one point.
     fn distance2(&self, p: Point) -> f64 {
         let ap = p - self.a;
         let dot = ap.dot(self.ab);
-        if dot <= 0.0 {
-            return ap.hypot2();
-        }
-        if dot >= self.l2 {
-            return (p - (self.a + self.ab)).hypot2();
-        }
-        (p - (self.a + self.ab * (dot / self.l2))).hypot2()
+        let t = if self.l2 > 0.0 {
+            (dot / self.l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        (p - (self.a + self.ab * t)).hypot2()
     }
 }
 
