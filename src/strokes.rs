@@ -613,17 +613,18 @@ fn register_and_fit(
             // where no tail stopped.
             let walked_runs = (first.is_none() && any_stopped).then(|| fit_runs(false).0);
             let fitted_runs: &[Vec<Point>] = walked_runs.as_deref().unwrap_or(&stopped_runs);
-            let mut out = match first.or_else(|| {
+            // `settled`: the fit passed `settle`, so it is simple and counter-clockwise already.
+            let (mut out, settled) = match first.or_else(|| {
                 walked_runs
                     .is_some()
                     .then(|| settle(combine(None, fitted_runs)))
                     .flatten()
             }) {
-                Some(p) => p,
+                Some(p) => (p, true),
                 None => {
                     reverted = true;
                     match (0..runs.len()).find_map(|r| settle(combine(Some(r), fitted_runs))) {
-                        Some(p) => p,
+                        Some(p) => (p, true),
                         None => {
                             let mut o = c.clone();
                             for (r, run) in runs.iter().enumerate() {
@@ -635,13 +636,16 @@ fn register_and_fit(
                                     o = trial;
                                 }
                             }
-                            settle(o.clone()).unwrap_or(o)
+                            match settle(o.clone()) {
+                                Some(p) => (p, true),
+                                None => (o, false),
+                            }
                         }
                     }
                 }
             };
             let stand_in = || stand_in.get_or_init(make_stand_in).clone();
-            if !is_simple(&out) || signed_area(&out) <= 0.0 {
+            if !settled && (!is_simple(&out) || signed_area(&out) <= 0.0) {
                 out = stand_in();
             } else if out == *c || !ok(&out) {
                 let alt = stand_in();
