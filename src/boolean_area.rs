@@ -516,9 +516,7 @@ fn link_gaps(pieces: Vec<(Point, u32, u32)>) -> Option<Vec<Vec<Polygon>>> {
             let probe = c[0].midpoint(c[1 % c.len()]);
             (0..outer.len())
                 .filter(|&o| {
-                    let (x0, y0, x1, y1) = boxes[o];
-                    (x0..=x1).contains(&probe.x)
-                        && (y0..=y1).contains(&probe.y)
+                    crate::geometry::box_holds(boxes[o], probe)
                         && crate::triangulate::winding(&[&outer[o]], probe) != 0
                 })
                 .min_by(|&x, &y| area[x].total_cmp(&area[y]))

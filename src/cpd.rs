@@ -774,7 +774,7 @@ pub fn nonrigid(
     let lt = l.transpose();
 
     let mut ty = ys.clone();
-    // The last M-step's W, for the field if the exact re-solve below fails.
+    // The last M-step's W, from which the field is made below.
     let mut w = (vec![0.0; m], vec![0.0; m]);
     let stats = em(&xs, ys.clone(), params, s, |post, sigma2| {
         // M-step (non-rigid, paper Fig. 4): (G + s·D⁻¹)W = R with D = d(P1), s = λσ²,

@@ -320,8 +320,19 @@ pub fn bbox<'a>(points: impl IntoIterator<Item = &'a Point>) -> (f64, f64, f64, 
             f64::NEG_INFINITY,
             f64::NEG_INFINITY,
         ),
-        |(x0, y0, x1, y1), q| (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y)),
+        box_with,
     )
+}
+
+/// The box (x0, y0, x1, y1) grown to hold `q`.
+pub fn box_with((x0, y0, x1, y1): (f64, f64, f64, f64), q: &Point) -> (f64, f64, f64, f64) {
+    (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y))
+}
+
+/// Whether the box (x0, y0, x1, y1) holds `p`, its sides included: a closed ring is wound
+/// round no point outside its box.
+pub fn box_holds((x0, y0, x1, y1): (f64, f64, f64, f64), p: Point) -> bool {
+    (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y)
 }
 
 /// The rings whose bounding box meets the box (x0, y0, x1, y1): a ring farther off has

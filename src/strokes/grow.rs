@@ -3,6 +3,7 @@
 //! fitted mostly outside the glyph moved onto an uncovered part beside it ([`relocate_lost`]).
 
 use super::*;
+use crate::geometry::{box_holds, box_with};
 
 /// Convex corners of the outline sharper than this (turn, degrees) must belong to a stroke.
 const CORNER_TURN: f64 = 35.0;
@@ -128,9 +129,6 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
     // Each stroke's box, grown as its vertices move onto corners (a box that holds the stroke
     // is all the test needs): a point outside it is not covered, without a winding count.
     let mut boxes: Vec<(f64, f64, f64, f64)> = strokes.iter().map(crate::geometry::bbox).collect();
-    let in_box = |(x0, y0, x1, y1): (f64, f64, f64, f64), p: Point| {
-        (x0..=x1).contains(&p.x) && (y0..=y1).contains(&p.y)
-    };
     let covers = |poly: &[Point], p: Point| crate::triangulate::winding(&[poly], p) != 0;
     let mut simple: Vec<Option<bool>> = vec![None; strokes.len()];
     // A vertex placed on one corner keeps it.
@@ -140,7 +138,7 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             || strokes
                 .iter()
                 .zip(&boxes)
-                .any(|(s, &b)| in_box(b, probe) && covers(s, probe))
+                .any(|(s, &b)| box_holds(b, probe) && covers(s, probe))
         {
             continue;
         }
@@ -174,8 +172,7 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         }
         let Some((_, s, v)) = best else { continue };
         strokes[s][v] = q;
-        let (x0, y0, x1, y1) = boxes[s];
-        boxes[s] = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+        boxes[s] = box_with(boxes[s], &q);
         placed.push((s, v));
     }
     for &(q, convex, probe) in &corners {
@@ -184,7 +181,7 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
         }
         for s in 0..strokes.len() {
             let poly = &strokes[s];
-            if !in_box(boxes[s], probe)
+            if !box_holds(boxes[s], probe)
                 || !covers(poly, probe)
                 || !*simple[s].get_or_insert_with(|| is_simple(poly))
             {
@@ -215,8 +212,7 @@ pub(super) fn take_corners(strokes: &mut [Vec<Point>], outline: &Outline) {
             let Some((_, v)) = best else { continue };
             if stays_simple(poly, v, q) {
                 strokes[s][v] = q;
-                let (x0, y0, x1, y1) = boxes[s];
-                boxes[s] = (x0.min(q.x), y0.min(q.y), x1.max(q.x), y1.max(q.y));
+                boxes[s] = box_with(boxes[s], &q);
                 placed.push((s, v));
             }
         }
@@ -337,10 +333,7 @@ impl Gaps {
     /// The gap the point lies in.
     fn find(&self, p: Point) -> Option<usize> {
         (0..self.shapes.len()).find(|&g| {
-            let (x0, y0, x1, y1) = self.boxes[g];
-            (x0..=x1).contains(&p.x)
-                && (y0..=y1).contains(&p.y)
-                && crate::triangulate::winding(&self.shapes[g], p) != 0
+            box_holds(self.boxes[g], p) && crate::triangulate::winding(&self.shapes[g], p) != 0
         })
     }
 }
