@@ -118,6 +118,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
     use crate::strokes::RETRIES;
     let (mut made, mut kept, mut retry_seconds) =
         ([0usize; RETRIES + 1], [0usize; RETRIES + 1], 0.0);
+    let mut all_tries = Vec::new();
     /// What the report needs of one glyph's decomposition.
     struct Figures {
         iou: f64,
@@ -175,6 +176,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                 made[f.tries.made as usize - 1] += 1;
                 kept[f.tries.kept as usize] += 1;
                 retry_seconds += f.tries.retry_seconds;
+                all_tries.push(f.tries);
                 if !f.kinds.is_empty() {
                     warned += 1;
                 }
@@ -251,6 +253,31 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
             .map(|(o, n)| format!("{o} {n}"))
             .collect::<Vec<_>>()
             .join(", ")
+    );
+    // What fewer retries would have kept and cost, replayed from the tries made.
+    let below = crate::strokes::DecomposeParams::default().retry_below;
+    let replays: Vec<String> = [below, 0.94, 0.93, 0.92, 0.90, 0.0]
+        .into_iter()
+        .filter(|&b| b <= below)
+        .map(|b| {
+            let (ious, seconds): (Vec<f64>, Vec<f64>) =
+                all_tries.iter().map(|t| t.replay(b)).unzip();
+            let mean = ious.iter().sum::<f64>() / ious.len().max(1) as f64;
+            let name = match b {
+                0.0 => "none".to_string(),
+                _ if b == below => format!("below {b} (as made)"),
+                _ => format!("below {b}"),
+            };
+            format!(
+                "{name} {mean:.4} / {:.4}, {:.2} s",
+                percentile(&ious, 5.0),
+                seconds.iter().sum::<f64>()
+            )
+        })
+        .collect();
+    out += &format!(
+        "retries replayed (IoU mean / p5, CPU of the registrations and fits): {}\n",
+        replays.join("; ")
     );
     out += &format!(
         "worst: {}\n",

@@ -176,6 +176,46 @@ pub struct Tries {
     pub kept: u8,
     /// CPU seconds spent after the first (the retries' registrations and fits).
     pub retry_seconds: f64,
+    /// Each registration made, in order (the first `made`).
+    pub each: [Try; RETRIES + 1],
+}
+
+/// One registration and the strokes fitted after it, as [`decompose`] judged it.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Try {
+    /// The IoU a further retry is decided by ([`Decomposition`]'s `retry_iou`).
+    pub retry_iou: f64,
+    /// The IoU the best try is chosen by.
+    pub iou: f64,
+    /// CPU seconds of its registrations and stroke fit.
+    pub seconds: f64,
+}
+
+/// Whether a further registration is made after one whose strokes reconstruct the glyph with
+/// `retry_iou` ([`DecomposeParams::retry_below`]).
+fn retry_wanted(retry_iou: f64, below: f64) -> bool {
+    retry_iou < below
+}
+
+impl Tries {
+    /// The IoU kept and the seconds spent had the retries been made only below `below`
+    /// (at most the `retry_below` they were made with: the tries made then are the first of
+    /// these, and chosen by the same rule), for weighing the retries' cost against their gain.
+    pub fn replay(&self, below: f64) -> (f64, f64) {
+        let tries = &self.each[..self.made as usize];
+        let mut best = tries[0];
+        let mut seconds = best.seconds;
+        for other in &tries[1..] {
+            if !retry_wanted(best.retry_iou, below) {
+                break;
+            }
+            seconds += other.seconds;
+            if other.iou > best.iou {
+                best = *other;
+            }
+        }
+        (best.iou, seconds)
+    }
 }
 
 /// How many further registrations [`DecomposeParams::retry`] holds.
@@ -334,18 +374,25 @@ pub fn decompose(
         d.timings[1] = seconds;
         d
     };
+    let judged = |d: &Decomposition| Try {
+        retry_iou: d.retry_iou,
+        iou: d.iou,
+        seconds: d.timings.iter().sum(),
+    };
     let mut best = register(&params.affine, &params.nonrigid);
     let mut tries = Tries {
         made: 1,
         ..Tries::default()
     };
+    tries.each[0] = judged(&best);
     for (affine, nonrigid) in params.retry.iter().flatten() {
-        if best.retry_iou >= params.retry_below {
+        if !retry_wanted(best.retry_iou, params.retry_below) {
             break;
         }
         let other = register(affine, nonrigid);
         let spent = [best.timings, other.timings];
-        tries.retry_seconds += other.timings.iter().sum::<f64>();
+        tries.each[tries.made as usize] = judged(&other);
+        tries.retry_seconds += tries.each[tries.made as usize].seconds;
         if other.iou > best.iou {
             best = other;
             tries.kept = tries.made;

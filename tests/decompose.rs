@@ -110,6 +110,29 @@ fn the_template_font_is_cut_into_the_template_strokes() {
 /// registration can turn on the last bits of a matrix kernel that differs between CPUs).
 /// Measured on these subsets: WenQuanYi 0.9880 / 0.9542, FandolHei 0.9873 / 0.9520, SungtiL
 /// 0.9742 / 0.9329 (held to the mean, which it passes by less than the others).
+/// The benchmark's replay of a glyph's registrations (what fewer retries would have kept and
+/// cost) gives, at the threshold they were made with, the decomposition's own choice; with
+/// no retry, the first try's.
+fn replays_reproduce_the_kept_try(name: &str, results: &[zimorph::decompose::GlyphResult]) {
+    let below = zimorph::strokes::DecomposeParams::default().retry_below;
+    let mut retried = 0;
+    for d in results.iter().filter_map(|r| r.result.as_ref().ok()) {
+        let tries = &d.tries;
+        let (iou, seconds) = tries.replay(below);
+        assert_eq!(iou, d.iou, "{name}: replay at {below}");
+        let first = tries.each[0];
+        assert_eq!(tries.replay(0.0), (first.iou, first.seconds), "{name}");
+        if tries.made > 1 {
+            retried += 1;
+            assert!(seconds > first.seconds && d.iou >= first.iou, "{name}");
+        }
+    }
+    assert!(
+        retried > 0,
+        "{name}: no glyph was retried, the replay is untested"
+    );
+}
+
 #[test]
 fn other_styles_are_reconstructed_by_their_strokes() {
     for (name, mean_floor, p5_floor) in [
@@ -117,7 +140,9 @@ fn other_styles_are_reconstructed_by_their_strokes() {
         (FANDOL, 0.982, 0.94),
         (SONG, 0.97, 0.915),
     ] {
-        let ious = reconstruction_ious(&run(name).0);
+        let results = run(name).0;
+        replays_reproduce_the_kept_try(name, &results);
+        let ious = reconstruction_ious(&results);
         let mean = ious.iter().sum::<f64>() / ious.len() as f64;
         let p5 = percentile(&ious, 5.0);
         assert!(
