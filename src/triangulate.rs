@@ -17,6 +17,8 @@ pub enum TriangulateError {
     Duplicate,
     #[error("polygon edges cross")]
     Crossing,
+    #[error("the rings do not nest as a region's contours do")]
+    Nesting,
 }
 
 struct Vertex {
@@ -188,8 +190,10 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
 /// triangulation is unique (where four points share a circle, either diagonal is Delaunay and
 /// the two may choose differently), made by i_triangle on the grid's integers, several times
 /// faster than spade. The rings must be simple and apart ([`crate::simple::rings_simple`],
-/// checked here), outer rings counter-clockwise and holes clockwise (a union's contours); the
-/// result is checked against both, so a ring the other way gives an error, never a wrong mesh.
+/// checked here), outer rings counter-clockwise and holes clockwise, each hole in a filled part
+/// and each outer ring outside one (a union's contours, checked here before i_triangle's
+/// unchecked sweep sees them: it reads out of bounds on rings that do not nest); the result is
+/// checked against both, so a ring the other way gives an error, never a wrong mesh or a crash.
 ///
 /// Measured on the first 1500 GB2312 hanzi of AR PL SungtiL GB (1.73 M points): 1.53 s with
 /// spade, 0.39–0.48 s here; every triangulation of both is Delaunay (no edge that is not a
@@ -212,6 +216,7 @@ pub fn triangulate_on_grid(
     // triangulation of them without added points has: n − 2 for each outer ring, n + 2 for
     // each hole.
     let (mut enclosed, mut expected) = (0i128, 0i64);
+    let mut clockwise = Vec::with_capacity(rings.len());
     for ring in rings {
         let mut c = Vec::with_capacity(ring.len());
         for p in ring.iter() {
@@ -234,10 +239,14 @@ pub fn triangulate_on_grid(
             .sum();
         enclosed += area;
         expected += n as i64 + if area > 0 { -2 } else { 2 };
+        clockwise.push(area < 0);
         contours.push(c);
     }
     if !crate::simple::rings_simple(rings) {
         return Err(TriangulateError::Crossing);
+    }
+    if !nested(&contours, &clockwise) {
+        return Err(TriangulateError::Nesting);
     }
     // One shape of every ring: the sweep fills by the rings' orientation, so which outer ring
     // a hole lies in need not be known.
@@ -271,6 +280,55 @@ pub fn triangulate_on_grid(
         return Err(TriangulateError::Crossing);
     }
     Ok(tris)
+}
+
+/// Whether simple rings that neither cross nor touch nest as a region's contours do, as
+/// i_triangle's unchecked sweep assumes (it reads out of bounds where they do not: a speck of
+/// FandolKai's 棉, resampled to three points and rounded to the grid, turned clockwise outside
+/// every other ring and crashed it): every hole (`clockwise`) inside a filled part, every
+/// outer ring outside one. Apart, a ring lies wholly inside or outside each other one, so
+/// the others' winding number at one of its points decides (exact, in integers).
+fn nested(
+    contours: &[Vec<i_triangle::i_overlay::i_float::int::point::IntPoint<i32>>],
+    clockwise: &[bool],
+) -> bool {
+    let boxes: Vec<(i32, i32, i32, i32)> = contours
+        .iter()
+        .map(|c| {
+            c.iter()
+                .fold((i32::MAX, i32::MAX, i32::MIN, i32::MIN), |b, p| {
+                    (b.0.min(p.x), b.1.min(p.y), b.2.max(p.x), b.3.max(p.y))
+                })
+        })
+        .collect();
+    (0..contours.len()).all(|k| {
+        let p = contours[k][0];
+        let winding: i32 = (0..contours.len())
+            .filter(|&j| {
+                let b = boxes[j];
+                j != k && b.0 <= p.x && p.x <= b.2 && b.1 <= p.y && p.y <= b.3
+            })
+            .map(|j| {
+                let c = &contours[j];
+                let n = c.len();
+                (0..n)
+                    .map(|i| {
+                        let (a, b) = (c[i], c[(i + 1) % n]);
+                        let side = (b.x as i64 - a.x as i64) * (p.y as i64 - a.y as i64)
+                            - (p.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
+                        if a.y <= p.y && p.y < b.y && side > 0 {
+                            1
+                        } else if b.y <= p.y && p.y < a.y && side < 0 {
+                            -1
+                        } else {
+                            0
+                        }
+                    })
+                    .sum::<i32>()
+            })
+            .sum();
+        winding == i32::from(clockwise[k])
+    })
 }
 
 /// Triangulates one simple polygon.
@@ -528,7 +586,22 @@ mod tests {
             with(&|r| r[2][0].x += 50.0),
             Err(TriangulateError::Crossing)
         );
-        assert_eq!(with(&|r| r[1].reverse()), Err(TriangulateError::Crossing));
+        assert_eq!(with(&|r| r[1].reverse()), Err(TriangulateError::Nesting));
+        // A speck turned clockwise outside every ring, as rounding a three-point ring can make
+        // it (FandolKai's 棉): the sweep read out of bounds on it and crashed the process.
+        let (x, y, _, _) = crate::geometry::bbox(&rings[0]);
+        let speck = |r: &mut Vec<Polygon>| {
+            r.push(vec![
+                Point::new(x - 10.0, y - 10.0),
+                Point::new(x - 10.0 - 15.0 / 64.0, y - 10.0 + 5.0 / 64.0),
+                Point::new(x - 10.0 - 14.0 / 64.0, y - 10.0 + 5.0 / 64.0),
+            ])
+        };
+        assert_eq!(with(&speck), Err(TriangulateError::Nesting));
+        // A hole without its island still nests; an island without its hole lies in a filled
+        // part, and does not.
+        assert!(with(&|r| drop(r.remove(2))).is_ok());
+        assert_eq!(with(&|r| drop(r.remove(1))), Err(TriangulateError::Nesting));
     }
 
     /// The mesh's rounded triangulation is spade's for polygons off the grid, run either way
