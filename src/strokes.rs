@@ -192,7 +192,7 @@ pub struct Try {
 }
 
 /// Whether a further registration is made after one whose strokes reconstruct the glyph with
-/// `retry_iou` below [`DecomposeParams::retry_below`] (a NaN, were a measure to give one, is retried).
+/// `retry_iou`: below [`DecomposeParams::retry_below`], or a NaN, were a measure to give one.
 fn retry_wanted(retry_iou: f64, below: f64) -> bool {
     retry_iou < below || retry_iou.is_nan()
 }
