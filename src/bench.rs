@@ -175,7 +175,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                 }
                 made[f.tries.made as usize - 1] += 1;
                 kept[f.tries.kept as usize] += 1;
-                retry_seconds += f.tries.retry_seconds;
+                retry_seconds += f.tries.retry_seconds();
                 all_tries.push(f.tries);
                 if !f.kinds.is_empty() {
                     warned += 1;

@@ -81,15 +81,18 @@ const POINTS_EXPONENT: f64 = 0.38;
 /// 0.9391 → 0.9400), t = 1 0.9804 → 0.9827, the t = 0.5 font 1.06 → 1.11 × the inputs' mean
 /// size; AR PL KaitiM GB → WenQuanYi Micro Hei t = 0 0.9830 → 0.9854, t = 1 unchanged and the
 /// t = 0.5 font still 1.45 × (WenQuanYi is drawn with fewer points than the default fit
-/// makes, so a glyph halfway has no more to spend). Spending 1.2 × the inputs' points instead
-/// gives SungtiL 0.9722 for 1.23 ×. Measured again on 2026-12-22 against the current stroke
-/// fit: 1.2 × gives SungtiL → FandolHei t = 0 0.9702 → 0.9721 (p5 0.9394 → 0.9414) for 1.23 ×
-/// and 23 % more outline CPU (29.5 → 36.4 s for three t, `zimorph bench morph`, in turn),
-/// KaitiM → WenQuanYi t = 0 0.9854 → 0.9870 at 1.46 × either way; 1.4 × gives 0.9725 for
-/// 1.30 × (most glyphs reach the half-accuracy floor). Not taken: the morph's 60 s is not met
-/// reliably as it is, and the t = 0 figures pass without it. Wall time is unchanged within the machine's noise
-/// (`morph -t 0.5`, old and new builds in turn). Of the fonts-test SungtiL subset's 331 hanzi
-/// at t = 0, 253 are fitted finer and 42 of those end above their budget, by at most 7 %.
+/// makes, so a glyph halfway has no more to spend). Wall time is unchanged within the
+/// machine's noise (`morph -t 0.5`, old and new builds in turn). Of the fonts-test SungtiL
+/// subset's 331 hanzi at t = 0, 253 are fitted finer and 42 of those end above their budget,
+/// by at most 7 %.
+///
+/// Spending 1.2 × the inputs' points instead gives SungtiL 0.9722 for 1.23 ×. Measured again
+/// on 2026-12-22 against the current stroke fit: 1.2 × gives SungtiL → FandolHei t = 0 0.9702
+/// → 0.9721 (p5 0.9394 → 0.9414) for 1.23 × and 23 % more outline CPU (29.5 → 36.4 s for
+/// three t, `zimorph bench morph`, in turn), KaitiM → WenQuanYi t = 0 0.9854 → 0.9870 at
+/// 1.46 × either way; 1.4 × gives 0.9725 for 1.30 × (most glyphs reach the half-accuracy
+/// floor). Not taken: the morph's 60 s is not met reliably as it is, and the t = 0 figures
+/// pass without it.
 pub fn finer_accuracy(points: usize, budget: f64, accuracy: f64) -> Option<f64> {
     let finer =
         (accuracy * (points as f64 / budget).powf(1.0 / POINTS_EXPONENT)).max(accuracy / 2.0);

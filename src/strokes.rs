@@ -174,8 +174,6 @@ pub struct Tries {
     pub made: u8,
     /// Which was kept (0-based).
     pub kept: u8,
-    /// CPU seconds spent after the first (the retries' registrations and fits).
-    pub retry_seconds: f64,
     /// Each registration made, in order (the first `made`).
     pub each: [Try; RETRIES + 1],
 }
@@ -198,6 +196,14 @@ fn retry_wanted(retry_iou: f64, below: f64) -> bool {
 }
 
 impl Tries {
+    /// CPU seconds spent after the first registration (the retries' registrations and fits).
+    pub fn retry_seconds(&self) -> f64 {
+        self.each[1..self.made as usize]
+            .iter()
+            .map(|t| t.seconds)
+            .sum()
+    }
+
     /// The IoU kept and the seconds spent had the retries been made only below `below`
     /// (at most the `retry_below` they were made with: the tries made then are the first of
     /// these, and chosen by the same rule), for weighing the retries' cost against their gain.
@@ -392,7 +398,6 @@ pub fn decompose(
         let other = register(affine, nonrigid);
         let spent = [best.timings, other.timings];
         tries.each[tries.made as usize] = judged(&other);
-        tries.retry_seconds += tries.each[tries.made as usize].seconds;
         if other.iou > best.iou {
             best = other;
             tries.kept = tries.made;

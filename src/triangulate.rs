@@ -245,7 +245,7 @@ pub fn triangulate_on_grid(
     if !crate::simple::rings_simple(rings) {
         return Err(TriangulateError::Crossing);
     }
-    if !nested(&contours, &clockwise) {
+    if !nested(rings, &clockwise) {
         return Err(TriangulateError::Nesting);
     }
     // One shape of every ring: the sweep fills by the rings' orientation, so which outer ring
@@ -287,47 +287,21 @@ pub fn triangulate_on_grid(
 /// FandolKai's 棉, resampled to three points and rounded to the grid, turned clockwise outside
 /// every other ring and crashed it): every hole (`clockwise`) inside a filled part, every
 /// outer ring outside one. Apart, a ring lies wholly inside or outside each other one, so
-/// the others' winding number at one of its points decides (exact, in integers).
-fn nested(
-    contours: &[Vec<i_triangle::i_overlay::i_float::int::point::IntPoint<i32>>],
-    clockwise: &[bool],
-) -> bool {
-    let boxes: Vec<(i32, i32, i32, i32)> = contours
+/// the others' winding number ([`winding`]) at one of its points decides; only the rings whose
+/// boxes hold that point are counted. On the grid the products [`winding`] forms are exact for
+/// rings within 2²⁶ grid units of each other (a glyph's are within 2¹⁷).
+fn nested(rings: &[&[Point]], clockwise: &[bool]) -> bool {
+    let boxes: Vec<_> = rings
         .iter()
-        .map(|c| {
-            c.iter()
-                .fold((i32::MAX, i32::MAX, i32::MIN, i32::MIN), |b, p| {
-                    (b.0.min(p.x), b.1.min(p.y), b.2.max(p.x), b.3.max(p.y))
-                })
-        })
+        .map(|r| crate::geometry::bbox(r.iter()))
         .collect();
-    (0..contours.len()).all(|k| {
-        let p = contours[k][0];
-        let winding: i32 = (0..contours.len())
-            .filter(|&j| {
-                let b = boxes[j];
-                j != k && b.0 <= p.x && p.x <= b.2 && b.1 <= p.y && p.y <= b.3
-            })
-            .map(|j| {
-                let c = &contours[j];
-                let n = c.len();
-                (0..n)
-                    .map(|i| {
-                        let (a, b) = (c[i], c[(i + 1) % n]);
-                        let side = (b.x as i64 - a.x as i64) * (p.y as i64 - a.y as i64)
-                            - (p.x as i64 - a.x as i64) * (b.y as i64 - a.y as i64);
-                        if a.y <= p.y && p.y < b.y && side > 0 {
-                            1
-                        } else if b.y <= p.y && p.y < a.y && side < 0 {
-                            -1
-                        } else {
-                            0
-                        }
-                    })
-                    .sum::<i32>()
-            })
+    rings.iter().enumerate().all(|(k, ring)| {
+        let p = ring[0];
+        let others: i32 = (0..rings.len())
+            .filter(|&j| j != k && crate::geometry::box_holds(boxes[j], p))
+            .map(|j| winding(&[rings[j]], p))
             .sum();
-        winding == i32::from(clockwise[k])
+        others == i32::from(clockwise[k])
     })
 }
 
