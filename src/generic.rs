@@ -9,7 +9,7 @@
 //! the contour counts differ (or orientations do not pair up) there is no matching, and the
 //! caller falls back to the nearer endpoint glyph.
 
-use crate::geometry::{corners, resample_open_n, signed_area, Polygon};
+use crate::geometry::{corners, perimeter, resample_open_n, signed_area, Polygon};
 use crate::mesh::Mesh;
 use kurbo::{Point, Vec2};
 
@@ -60,11 +60,6 @@ pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<Mesh, Gene
 
 fn centroid(p: &[Point]) -> Vec2 {
     p.iter().fold(Vec2::ZERO, |a, q| a + q.to_vec2()) / p.len() as f64
-}
-
-fn perimeter(p: &[Point]) -> f64 {
-    let n = p.len();
-    (0..n).map(|i| (p[(i + 1) % n] - p[i]).hypot()).sum()
 }
 
 /// Pairs each source contour with a target contour of the same orientation, cheapest first

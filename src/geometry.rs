@@ -196,6 +196,12 @@ pub fn signed_area(poly: &[Point]) -> f64 {
     0.5 * a
 }
 
+/// The length of a closed ring's boundary.
+pub fn perimeter(ring: &[Point]) -> f64 {
+    let n = ring.len();
+    (0..n).map(|i| (ring[(i + 1) % n] - ring[i]).hypot()).sum()
+}
+
 /// Sum of signed areas: for a set of non-overlapping contours with holes reversed, its area.
 pub fn net_area(polys: &[Polygon]) -> f64 {
     polys.iter().map(|p| signed_area(p)).sum()

@@ -3,11 +3,37 @@
 //! font no longer matter: outer contours counter-clockwise, holes clockwise, the filled region
 //! always on the left), and resampled evenly.
 
-use crate::geometry::{flatten, resample_closed, union, Polygon, RingBoxes};
+use crate::geometry::{
+    flatten, perimeter, resample_closed, signed_area, union, Polygon, RingBoxes,
+};
 use kurbo::{Affine, BezPath, ParamCurveNearest, Point};
 
 /// Flattening tolerance in template units.
 pub const FLATTEN_TOLERANCE: f64 = 0.25;
+
+/// A ring of a glyph's union with less area than this (square template units) and thinner than
+/// [`DEBRIS_WIDTH`] is debris of the union, not ink, and is left out: see [`is_debris`].
+const DEBRIS_AREA: f64 = 50.0;
+/// The mean width (twice the area over the perimeter, template units) below which a ring
+/// smaller than [`DEBRIS_AREA`] is debris.
+const DEBRIS_WIDTH: f64 = 2.0;
+
+/// Whether a ring of a glyph's union is debris: a speck or sliver a few units long and under two
+/// wide, left where the font's overlapping contours meet at a sharp tip or run along each other
+/// (FandolKai has such rings in 508 of its 6763 hanzi, AR PL SungtiL GB in 16; the smallest have
+/// three points a tenth of a unit apart). Such a ring holds no ink worth the name (under 0.005 %
+/// of the template box), but taken as a contour it spoiled every stage after: resampled for the
+/// skeleton, its edges cross the contour it lies against, so the grid triangulation refuses the
+/// rings, and spade's, which takes them, fills by parity through the crossing and puts
+/// counters and the space around the glyph inside (FandolKai's 厨: 335 000 square units
+/// triangulated of 144 000); the skeleton then runs where there is no ink, and the registration
+/// pulls the template into a corner (厨 reconstructed with IoU 0.650, 藏 0.349; 0.989 and 0.991
+/// without the debris). The smallest real part of a glyph, a GB2312 symbol's dot, is several
+/// units wide.
+pub fn is_debris(ring: &[Point]) -> bool {
+    let area = signed_area(ring).abs();
+    area < DEBRIS_AREA && 2.0 * area < DEBRIS_WIDTH * perimeter(ring)
+}
 
 /// A glyph outline in the template box.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,7 +52,7 @@ impl Outline {
         p.apply_affine(to_box);
         let contours = union(&flatten(&p, FLATTEN_TOLERANCE))
             .into_iter()
-            .filter(|c| c.len() >= 3)
+            .filter(|c| c.len() >= 3 && !is_debris(c))
             .collect();
         Outline::new(contours)
     }
@@ -109,4 +135,52 @@ pub struct OutlinePoint {
     pub t: f64,
     /// Outward unit normal of that edge.
     pub normal: kurbo::Vec2,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::rect;
+
+    fn path_of(rings: &[Polygon]) -> BezPath {
+        let mut path = BezPath::new();
+        for r in rings {
+            path.move_to(r[0]);
+            for &p in &r[1..] {
+                path.line_to(p);
+            }
+            path.close_path();
+        }
+        path
+    }
+
+    #[test]
+    fn debris_of_the_union_is_left_out() {
+        // Two squares, and between them a speck of three points a tenth of a unit apart just
+        // off the first one's side and a sliver half a unit wide; a speck of a hole inside the
+        // first. (The debris lies within the squares' box, which sets the union's rounding.)
+        let squares = [rect(0.0, 0.0, 100.0, 100.0), rect(150.0, 0.0, 250.0, 100.0)];
+        let speck = vec![
+            Point::new(100.05, 50.0),
+            Point::new(100.057, 50.13),
+            Point::new(100.11, 50.004),
+        ];
+        let sliver = rect(110.0, 10.0, 110.5, 50.0);
+        let hole_speck = vec![
+            Point::new(50.0, 50.0),
+            Point::new(50.0, 50.1),
+            Point::new(50.1, 50.0),
+        ];
+        let clean = Outline::from_path(&path_of(&squares), Affine::IDENTITY);
+        assert_eq!(clean.contours().len(), 2);
+        let mut rings = squares.to_vec();
+        rings.extend([speck, sliver, hole_speck]);
+        let specked = Outline::from_path(&path_of(&rings), Affine::IDENTITY);
+        assert_eq!(specked.contours(), clean.contours());
+        // A symbol's dot six units across is ink, however small.
+        let mut dotted = squares.to_vec();
+        dotted.push(rect(120.0, 0.0, 126.0, 6.0));
+        let dotted = Outline::from_path(&path_of(&dotted), Affine::IDENTITY);
+        assert_eq!(dotted.contours().len(), 3);
+    }
 }

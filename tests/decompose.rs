@@ -7,6 +7,7 @@ use common::*;
 use zimorph::compare::percentile;
 use zimorph::decompose::{decompose_chars, font_hanzi};
 use zimorph::input::Font;
+use zimorph::outline::Outline;
 use zimorph::placement::Placement;
 use zimorph::template::Templates;
 
@@ -236,4 +237,42 @@ fn figures_taken_per_glyph_are_those_of_the_whole_results_in_order() {
     }
     assert!(figures[..24].iter().all(|f| f.1.is_ok()));
     assert!(figures[24..].iter().all(|f| f.1.is_err()));
+}
+
+/// Debris a font's overlapping contours can leave in the union (a speck of three points a tenth
+/// of a unit apart beside the outline, as FandolKai has in 508 hanzi) changes nothing: 字 with
+/// such a speck beside any of twelve places of its outline is cut as it is without. Taken as a
+/// contour, the speck beside one of them left the glyph without a skeleton.
+#[test]
+fn a_speck_beside_the_outline_changes_nothing() {
+    use kurbo::{Affine, Point, Vec2};
+    let file = open_font("gkai00mp-subset.ttf");
+    let font = Font::parse(&file).unwrap();
+    let placement = Placement::estimate(&font);
+    let template = Templates::embedded().unwrap().get('字').unwrap();
+    let mut path = font.glyph_for_char('字').unwrap().unwrap().path;
+    path.apply_affine(placement.to_box);
+    let clean = Outline::from_path(&path, Affine::IDENTITY);
+    let want = zimorph::strokes::decompose(&template, &clean, &Default::default())
+        .unwrap()
+        .iou;
+    let ring = &clean.contours()[0];
+    let n = ring.len();
+    for k in (0..n).step_by(n / 12) {
+        let (a, b) = (ring[k], ring[(k + 1) % n]);
+        let along = (b - a).normalize();
+        let out = Vec2::new(along.y, -along.x);
+        let q: Point = a + out * 0.05;
+        let mut specked = path.clone();
+        specked.move_to(q);
+        specked.line_to(q + along * 0.13 + out * 0.007);
+        specked.line_to(q + along * 0.004 + out * 0.06);
+        specked.close_path();
+        let outline = Outline::from_path(&specked, Affine::IDENTITY);
+        let got = zimorph::strokes::decompose(&template, &outline, &Default::default())
+            .unwrap_or_else(|e| panic!("speck at {k}: {e}"))
+            .iou;
+        assert_eq!(got, want, "speck at {k}");
+        assert!(outline.contours() == clean.contours(), "speck at {k}");
+    }
 }
