@@ -19,6 +19,8 @@ pub enum TriangulateError {
     Crossing,
     #[error("the rings do not nest as a region's contours do")]
     Nesting,
+    #[error("polygon edges run along each other")]
+    Overlap,
 }
 
 struct Vertex {
@@ -181,6 +183,21 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
             // spade's faces are counter-clockwise.
             tris.push([index(a.fix()), index(b.fix()), index(c.fix())]);
         }
+    }
+    // Where two constraints lie along each other (a ring of three points on a line, as
+    // rounding leaves a speck; a ring doubling back on itself), spade keeps one edge for both
+    // and the fill flips once where it should flip twice, so that it counts counters and the
+    // space round the rings as inside. Their area tells: the triangles must cover what the
+    // rings enclose.
+    let pts: Vec<Point> = rings.iter().flat_map(|r| r.iter().copied()).collect();
+    let point = |v: u32| pts[v as usize];
+    let covered: f64 = tris
+        .iter()
+        .map(|t| triangle_area(point(t[0]), point(t[1]), point(t[2])))
+        .sum();
+    let enclosed = rings.iter().map(|r| signed_area(r)).sum::<f64>().abs();
+    if (covered - enclosed).abs() > 1e-6 * enclosed.max(1.0) {
+        return Err(TriangulateError::Overlap);
     }
     Ok(tris)
 }
@@ -576,6 +593,57 @@ mod tests {
         // part, and does not.
         assert!(with(&|r| drop(r.remove(2))).is_ok());
         assert_eq!(with(&|r| drop(r.remove(1))), Err(TriangulateError::Nesting));
+    }
+
+    /// A ring whose edges lie along each other (three points on a line, as rounding leaves a
+    /// speck) is refused, not filled by a parity that it breaks (FandolKai's 厨, with such a
+    /// ring beside its strokes, came out with counters and the space round it inside).
+    #[test]
+    fn spade_refuses_rings_whose_edges_lie_along_each_other() {
+        let mut next = crate::geometry::numbers(9);
+        let rings = wavy_rings(&mut next, 0.0, 0.0);
+        let enclosed: f64 = rings.iter().map(|r| signed_area(r)).sum();
+        // What the triangles cover; `None` where they are refused.
+        let covered = |r: &[Polygon]| {
+            let refs: Vec<&[Point]> = r.iter().map(|r| r.as_slice()).collect();
+            let pts: Vec<Point> = r.iter().flatten().copied().collect();
+            match triangulate_rings(&refs) {
+                Ok(tris) => Some(
+                    tris.iter()
+                        .map(|t| {
+                            triangle_area(
+                                pts[t[0] as usize],
+                                pts[t[1] as usize],
+                                pts[t[2] as usize],
+                            )
+                        })
+                        .sum::<f64>(),
+                ),
+                Err(e) => {
+                    assert_eq!(e, TriangulateError::Overlap);
+                    None
+                }
+            }
+        };
+        let whole = covered(&rings).unwrap();
+        assert!((whole - enclosed).abs() < 1e-6 * enclosed);
+        // A flat ring of three points on a line at places across the rings (outside, in the
+        // filled part, in the hole, on the island): where it is taken, the triangles cover
+        // what the rings enclose, and somewhere it breaks the fill and is refused.
+        let mut refused = 0;
+        for y in [-104.53, -99.0, -80.0, -61.0, -40.0, -26.0, 0.0] {
+            let mut r = rings.clone();
+            r.push(vec![
+                Point::new(3.0, y),
+                Point::new(3.0 - 0.09375, y),
+                Point::new(3.0 - 0.078125, y),
+            ]);
+            match covered(&r) {
+                Some(area) => assert!((area - enclosed).abs() < 1e-6 * enclosed, "at y {y}"),
+                None => refused += 1,
+            }
+        }
+        assert!(refused > 0);
     }
 
     /// The mesh's rounded triangulation is spade's for polygons off the grid, run either way
