@@ -7,6 +7,7 @@
 //! centroids, and ends at the centroid of terminals. Short branches from a terminal to a junction
 //! (spurs made by the outline's corners) are pruned when shorter than the stroke width there.
 
+use crate::geometry::Polygon;
 use crate::outline::Outline;
 use crate::triangulate::{on_grid, triangulate_rings_rounded};
 use kurbo::{Point, Vec2};
@@ -37,16 +38,36 @@ pub fn skeleton(outline: &Outline) -> Skeleton {
     // (AR PL KaitiM GB's 悱 needs one of the finer).
     for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
         for f in [1.0, 0.93, 1.07, 0.81] {
-            if let Some(s) = skeleton_at(outline, base * f) {
+            if let Some(s) = skeleton_of(outline.resampled(base * f)) {
                 return s;
             }
         }
     }
-    Skeleton::default()
+    // Where two contours pass closer than a chord strays from its curve, every resampling
+    // crosses them (FandolKai's 菏 and 羌): the outline's own points, with long edges split,
+    // follow it exactly.
+    let split: Vec<Polygon> = outline
+        .contours()
+        .iter()
+        .map(|c| split_edges(c, OUTLINE_STEP))
+        .collect();
+    skeleton_of(split).unwrap_or_default()
 }
 
-fn skeleton_at(outline: &Outline, step: f64) -> Option<Skeleton> {
-    let rings = outline.resampled(step);
+/// The ring with every edge longer than `step` split evenly into pieces no longer: the same
+/// boundary, point for point, with the spacing the triangulation needs on straight runs.
+fn split_edges(ring: &[Point], step: f64) -> Polygon {
+    let n = ring.len();
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[(i + 1) % n]);
+        let pieces = ((b - a).hypot() / step).ceil().max(1.0) as usize;
+        out.extend((0..pieces).map(|k| a.lerp(b, k as f64 / pieces as f64)));
+    }
+    out
+}
+
+fn skeleton_of(rings: Vec<Polygon>) -> Option<Skeleton> {
     // Snap to a 1/64 grid and drop repeats so that constraints never meet in a point.
     let rings: Vec<Vec<Point>> = rings
         .into_iter()
@@ -401,6 +422,36 @@ mod tests {
                 .min((p.y - 20.0).abs())
                 .min((p.y - 280.0).abs());
             assert!(d < 8.0, "{p:?} is off the ring's axis");
+        }
+    }
+
+    /// A contour inside a slot a unit wide: every even resampling cuts across the slot's
+    /// bottom and through it, so the skeleton is made from the outline's own points.
+    #[test]
+    fn a_contour_in_a_narrow_slot_still_has_a_skeleton() {
+        let o = outline(vec![
+            vec![
+                (0.0, 0.0),
+                (100.0, 0.0),
+                (100.0, 100.0),
+                (51.0, 100.0),
+                (51.0, 60.0),
+                (50.0, 60.0),
+                (50.0, 100.0),
+                (0.0, 100.0),
+            ],
+            vec![(50.2, 60.2), (50.8, 60.2), (50.8, 99.0), (50.2, 99.0)],
+        ]);
+        for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
+            for f in [1.0, 0.93, 1.07, 0.81] {
+                assert!(skeleton_of(o.resampled(base * f)).is_none());
+            }
+        }
+        let s = skeleton(&o);
+        assert!(s.points.len() >= 10, "{} points", s.points.len());
+        // Its points lie in the ink: the square's or the sliver's.
+        for (p, _) in &s.points {
+            assert_ne!(crate::triangulate::winding(o.contours(), *p), 0, "{p:?}");
         }
     }
 }
