@@ -45,13 +45,40 @@ pub fn skeleton(outline: &Outline) -> Skeleton {
     }
     // Where two contours pass closer than a chord strays from its curve, every resampling
     // crosses them (FandolKai's 菏 and 羌): the outline's own points, with long edges split,
-    // follow it exactly.
-    let split: Vec<Polygon> = outline
+    // follow it exactly. Contours of the union may touch in a point (WenQuanYi Zen Hei's 翠
+    // and 醺): one of them gives way there.
+    let mut split: Vec<Polygon> = outline
         .contours()
         .iter()
-        .map(|c| split_edges(c, OUTLINE_STEP))
+        .map(|c| {
+            split_edges(c, OUTLINE_STEP)
+                .into_iter()
+                .map(|p| on_grid(p, GRID))
+                .collect()
+        })
         .collect();
+    part_touching(&mut split);
     skeleton_of(split).unwrap_or_default()
+}
+
+/// Moves each point of a ring that an earlier ring has too (points on the [`GRID`]) one grid
+/// step towards the middle of its neighbours, into its own ring's side of the point where the
+/// two touch, so that the rings no longer share it.
+fn part_touching(rings: &mut [Polygon]) {
+    let mut seen: HashSet<(i64, i64)> = HashSet::default();
+    let cell = |p: Point| ((p.x * GRID).round() as i64, (p.y * GRID).round() as i64);
+    for ring in rings.iter_mut() {
+        let n = ring.len();
+        let shared: Vec<usize> = (0..n).filter(|&i| seen.contains(&cell(ring[i]))).collect();
+        for i in shared {
+            let (p, m) = (ring[i], ring[(i + n - 1) % n].midpoint(ring[(i + 1) % n]));
+            let d = m - p;
+            if d.hypot() > 0.0 {
+                ring[i] = on_grid(p + d / d.hypot() / GRID * 1.5, GRID);
+            }
+        }
+        seen.extend(ring.iter().map(|&p| cell(p)));
+    }
 }
 
 /// The ring with every edge longer than `step` split evenly into pieces no longer: the same
@@ -426,7 +453,8 @@ mod tests {
     }
 
     /// A contour inside a slot a unit wide: every even resampling cuts across the slot's
-    /// bottom and through it, so the skeleton is made from the outline's own points.
+    /// bottom and through it, so the skeleton is made from the outline's own points, where two
+    /// contours that touch in a point are parted.
     #[test]
     fn a_contour_in_a_narrow_slot_still_has_a_skeleton() {
         let o = outline(vec![
@@ -441,6 +469,9 @@ mod tests {
                 (0.0, 100.0),
             ],
             vec![(50.2, 60.2), (50.8, 60.2), (50.8, 99.0), (50.2, 99.0)],
+            // Two squares touching at a corner, as a union's contours may.
+            vec![(200.0, 0.0), (250.0, 0.0), (250.0, 50.0), (200.0, 50.0)],
+            vec![(250.0, 50.0), (300.0, 50.0), (300.0, 100.0), (250.0, 100.0)],
         ]);
         for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
             for f in [1.0, 0.93, 1.07, 0.81] {
