@@ -386,7 +386,7 @@ pub fn inverted(reference: &[Point], points: &[Point], tris: &[[u32; 3]]) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::triangulate::triangle_area;
+    use crate::triangulate::triangles_area;
 
     /// A triangulated grid, w×h cells, 40 units each.
     fn grid(w: usize, h: usize) -> (Vec<Point>, Vec<[u32; 3]>) {
@@ -481,11 +481,7 @@ mod tests {
             .collect();
         let arap = Interpolator::new(&src, &dst, &tris).unwrap();
         let mid = arap.at(0.5);
-        let area = |p: &[Point]| {
-            tris.iter()
-                .map(|t| triangle_area(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
-                .sum::<f64>()
-        };
+        let area = |p: &[Point]| triangles_area(p, &tris);
         let a0 = area(&src);
         assert!(
             (area(&mid) - a0).abs() / a0 < 1e-9,

@@ -203,8 +203,8 @@ pub fn perimeter(ring: &[Point]) -> f64 {
 }
 
 /// Sum of signed areas: for a set of non-overlapping contours with holes reversed, its area.
-pub fn net_area(polys: &[Polygon]) -> f64 {
-    polys.iter().map(|p| signed_area(p)).sum()
+pub fn net_area<R: AsRef<[Point]>>(polys: &[R]) -> f64 {
+    polys.iter().map(|p| signed_area(p.as_ref())).sum()
 }
 
 /// Area moments of a region bounded by rings (holes reversed), by Green's theorem over its

@@ -678,10 +678,7 @@ mod tests {
         let tris = compatible_triangulation(&a, &b).expect("a compatible triangulation exists");
         assert_eq!(tris.len(), a.len() - 2);
         assert!(all_valid(&a, &b, &tris));
-        let area: f64 = tris
-            .iter()
-            .map(|t| triangle_area(a[t[0] as usize], a[t[1] as usize], a[t[2] as usize]))
-            .sum();
+        let area = crate::triangulate::triangles_area(&a, &tris);
         assert!((area - signed_area(&a)).abs() < 1e-9);
     }
 

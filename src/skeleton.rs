@@ -36,12 +36,8 @@ pub fn skeleton(outline: &Outline) -> Skeleton {
     // Rounding to the grid can make two constraints meet, and where two contours nearly touch
     // the chords of a coarse spacing can cross; another spacing, then a finer one, avoids it
     // (AR PL KaitiM GB's 悱 needs one of the finer).
-    for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
-        for f in [1.0, 0.93, 1.07, 0.81] {
-            if let Some(s) = skeleton_of(outline.resampled(base * f)) {
-                return s;
-            }
-        }
+    if let Some(s) = spacings().find_map(|step| skeleton_of(outline.resampled(step))) {
+        return s;
     }
     // Where two contours pass closer than a chord strays from its curve, every resampling
     // crosses them (FandolKai's 菏 and 羌): the outline's own points, with long edges split,
@@ -61,6 +57,14 @@ pub fn skeleton(outline: &Outline) -> Skeleton {
     skeleton_of(split).unwrap_or_default()
 }
 
+/// The outline spacings [`skeleton`] tries in turn: [`OUTLINE_STEP`] and a little either side,
+/// then the same three quarters as fine.
+fn spacings() -> impl Iterator<Item = f64> {
+    [OUTLINE_STEP, OUTLINE_STEP * 0.75]
+        .into_iter()
+        .flat_map(|base| [1.0, 0.93, 1.07, 0.81].map(|f| base * f))
+}
+
 /// Moves each point of a ring that an earlier ring has too (points on the [`GRID`]) one grid
 /// step towards the middle of its neighbours, into its own ring's side of the point where the
 /// two touch, so that the rings no longer share it.
@@ -72,9 +76,9 @@ fn part_touching(rings: &mut [Polygon]) {
         let shared: Vec<usize> = (0..n).filter(|&i| seen.contains(&cell(ring[i]))).collect();
         for i in shared {
             let (p, m) = (ring[i], ring[(i + n - 1) % n].midpoint(ring[(i + 1) % n]));
-            let d = m - p;
-            if d.hypot() > 0.0 {
-                ring[i] = on_grid(p + d / d.hypot() / GRID * 1.5, GRID);
+            let (d, len) = (m - p, (m - p).hypot());
+            if len > 0.0 {
+                ring[i] = on_grid(p + d * (1.5 / (len * GRID)), GRID);
             }
         }
         seen.extend(ring.iter().map(|&p| cell(p)));
@@ -473,10 +477,8 @@ mod tests {
             vec![(200.0, 0.0), (250.0, 0.0), (250.0, 50.0), (200.0, 50.0)],
             vec![(250.0, 50.0), (300.0, 50.0), (300.0, 100.0), (250.0, 100.0)],
         ]);
-        for base in [OUTLINE_STEP, OUTLINE_STEP * 0.75] {
-            for f in [1.0, 0.93, 1.07, 0.81] {
-                assert!(skeleton_of(o.resampled(base * f)).is_none());
-            }
+        for step in spacings() {
+            assert!(skeleton_of(o.resampled(step)).is_none(), "step {step}");
         }
         let s = skeleton(&o);
         assert!(s.points.len() >= 10, "{} points", s.points.len());

@@ -3,7 +3,7 @@
 //! concatenated points, counter-clockwise. No points are added, so every vertex of the mesh is a
 //! point whose position is known in both fonts of a morph.
 
-use crate::geometry::{signed_area, Polygon};
+use crate::geometry::{net_area, signed_area, Polygon};
 use kurbo::Point;
 use spade::handles::FixedVertexHandle;
 use spade::{ConstrainedDelaunayTriangulation, HasPosition, Point2, Triangulation};
@@ -190,12 +190,7 @@ pub fn triangulate_rings(rings: &[&[Point]]) -> Result<Vec<[u32; 3]>, Triangulat
     // space round the rings as inside. Their area tells: the triangles must cover what the
     // rings enclose.
     let pts: Vec<Point> = rings.iter().flat_map(|r| r.iter().copied()).collect();
-    let point = |v: u32| pts[v as usize];
-    let covered: f64 = tris
-        .iter()
-        .map(|t| triangle_area(point(t[0]), point(t[1]), point(t[2])))
-        .sum();
-    let enclosed = rings.iter().map(|r| signed_area(r)).sum::<f64>().abs();
+    let (covered, enclosed) = (triangles_area(&pts, &tris), net_area(rings).abs());
     if (covered - enclosed).abs() > 1e-6 * enclosed.max(1.0) {
         return Err(TriangulateError::Overlap);
     }
@@ -383,6 +378,13 @@ pub fn triangle_area(a: Point, b: Point, c: Point) -> f64 {
     0.5 * ((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y))
 }
 
+/// The summed signed area of the triangles `tris` over the points `pts`.
+pub fn triangles_area(pts: &[Point], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]))
+        .sum()
+}
+
 /// Shape quality of a triangle: twice its signed area over its longest edge squared (√3/2 for
 /// an equilateral triangle, 0 for a flat or degenerate one, negative if inverted).
 pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
@@ -448,16 +450,7 @@ mod tests {
         .collect();
         let tris = triangulate_polygon(&poly).unwrap();
         assert_eq!(tris.len(), poly.len() - 2);
-        let area: f64 = tris
-            .iter()
-            .map(|t| {
-                triangle_area(
-                    poly[t[0] as usize],
-                    poly[t[1] as usize],
-                    poly[t[2] as usize],
-                )
-            })
-            .sum();
+        let area = triangles_area(&poly, &tris);
         assert!((area - signed_area(&poly)).abs() < 1e-12);
         assert!(tris.iter().all(|t| triangle_area(
             poly[t[0] as usize],
@@ -478,10 +471,7 @@ mod tests {
             .collect();
         let tris = triangulate_rings(&[&outer, &hole]).unwrap();
         let pts: Vec<Point> = outer.iter().chain(&hole).copied().collect();
-        let area: f64 = tris
-            .iter()
-            .map(|t| triangle_area(pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]))
-            .sum();
+        let area = triangles_area(&pts, &tris);
         assert!((area - 12.0).abs() < 1e-12);
     }
 
@@ -602,23 +592,13 @@ mod tests {
     fn spade_refuses_rings_whose_edges_lie_along_each_other() {
         let mut next = crate::geometry::numbers(9);
         let rings = wavy_rings(&mut next, 0.0, 0.0);
-        let enclosed: f64 = rings.iter().map(|r| signed_area(r)).sum();
+        let enclosed = net_area(&rings);
         // What the triangles cover; `None` where they are refused.
         let covered = |r: &[Polygon]| {
             let refs: Vec<&[Point]> = r.iter().map(|r| r.as_slice()).collect();
             let pts: Vec<Point> = r.iter().flatten().copied().collect();
             match triangulate_rings(&refs) {
-                Ok(tris) => Some(
-                    tris.iter()
-                        .map(|t| {
-                            triangle_area(
-                                pts[t[0] as usize],
-                                pts[t[1] as usize],
-                                pts[t[2] as usize],
-                            )
-                        })
-                        .sum::<f64>(),
-                ),
+                Ok(tris) => Some(triangles_area(&pts, &tris)),
                 Err(e) => {
                     assert_eq!(e, TriangulateError::Overlap);
                     None
