@@ -5,12 +5,19 @@
 //! to one: same orientation, nearest by centroid and size. Each matched pair is resampled to the
 //! same number of points — every corner kept as a sample, the rest spread by arc length between
 //! corners — and the target ring is turned to the cyclic start that fits the source best. Each
-//! pair is then triangulated compatibly ([`crate::mesh`]) and interpolated like a stroke. When
-//! the contour counts differ (or orientations do not pair up) there is no matching, and the
-//! caller falls back to the nearer endpoint glyph.
+//! pair is then triangulated compatibly ([`crate::mesh`]) and interpolated like a stroke.
+//!
+//! Where the contours do not pair one to one (one font joins what the other draws apart: a
+//! kana's strokes, a circled number's parts), the glyphs are matched shape by shape instead (an
+//! outer contour with the holes inside it, [`shapes`]), by overlap ([`match_shapes`]): a shape
+//! that stands for several of the other glyph's is cut among them ([`cut_among`]), and each
+//! part morphs into its piece. The pieces tile the shape, so at each end the morphed contours'
+//! union is that end's glyph. Only where holes do not pair up (a counter in one font, none in
+//! the other) is there no matching, and the caller falls back to the nearer endpoint glyph.
 
 use crate::geometry::{corners, perimeter, resample_open_n, signed_area, Polygon};
 use crate::mesh::Mesh;
+use crate::triangulate::winding;
 use kurbo::{Point, Vec2};
 
 /// Sample spacing along contours (template units).
@@ -32,18 +39,27 @@ pub enum GenericError {
     Empty,
 }
 
-/// The compatible mesh of two glyphs' contours.
-pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<Mesh, GenericError> {
+/// The compatible mesh of two glyphs' contours, and how many shapes of either glyph were cut
+/// to stand for several of the other's ([`match_shapes`]; 0 where the contours pair one to one).
+pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<(Mesh, usize), GenericError> {
     if source.is_empty() || target.is_empty() {
         return Err(GenericError::Empty);
     }
-    if source.len() != target.len() {
-        return Err(GenericError::ContourCount(source.len(), target.len()));
-    }
-    let pairs = match_contours(source, target)?;
+    let one_to_one = (source.len() == target.len())
+        .then(|| match_contours(source, target).ok())
+        .flatten();
+    let (pairs, shared) = match one_to_one {
+        Some(pairs) => (
+            pairs
+                .into_iter()
+                .map(|(i, j)| (source[i].clone(), target[j].clone()))
+                .collect(),
+            0,
+        ),
+        None => match_shapes(source, target)?,
+    };
     let mut mesh = Mesh::default();
-    for (i, j) in pairs {
-        let (a, b) = (&source[i], &target[j]);
+    for (a, b) in &pairs {
         let len = perimeter(a).max(perimeter(b));
         let corners = corners(a, CORNER_DEG)
             .len()
@@ -55,7 +71,335 @@ pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<Mesh, Gene
         let rb = best_cyclic_start(&ra, resample_keeping_corners(b, n));
         mesh.push_ring(&ra, &rb, None);
     }
-    Ok(mesh)
+    Ok((mesh, shared))
+}
+
+/// An outer contour (counter-clockwise) and the holes (clockwise) that lie inside it, as
+/// indices into a glyph's contours.
+#[derive(Debug, Clone, PartialEq)]
+struct Shape {
+    outer: usize,
+    holes: Vec<usize>,
+}
+
+/// A glyph's contours grouped into shapes: each hole goes with the smallest outer contour
+/// around it. None where a hole lies in no outer contour.
+fn shapes(rings: &[Polygon]) -> Option<Vec<Shape>> {
+    let mut shapes: Vec<Shape> = (0..rings.len())
+        .filter(|&i| signed_area(&rings[i]) > 0.0)
+        .map(|outer| Shape {
+            outer,
+            holes: Vec::new(),
+        })
+        .collect();
+    for (h, hole) in rings.iter().enumerate() {
+        if signed_area(hole) >= 0.0 {
+            continue;
+        }
+        let around = shapes
+            .iter_mut()
+            .filter(|s| winding(&[&rings[s.outer]], hole[0]) != 0)
+            .min_by(|x, y| signed_area(&rings[x.outer]).total_cmp(&signed_area(&rings[y.outer])))?;
+        around.holes.push(h);
+    }
+    Some(shapes)
+}
+
+/// Pairs the glyphs shape by shape ([`shapes`]) where their contours do not pair one to one.
+///
+/// Each shape of either glyph is linked to the shape of the other that its outer contour
+/// overlaps most (or, overlapping none, the nearest by centroid and size). Linked shapes form
+/// groups; a group of several shapes on both sides is split into stars by the links of the
+/// side with more. Each star is one shape on one side and one or more on the other:
+/// - one and one: outer contour with outer contour, holes with holes ([`match_contours`]);
+/// - one (the whole) and several (its parts), none with holes: the whole is cut into one piece
+///   per part ([`cut_among`]), and each part is paired with its piece, so that the pieces' union
+///   is the whole at its end of the morph and the parts' at the other.
+///
+/// Returns the ring pairs, source ring first, and how many shapes were cut so.
+fn match_shapes(
+    source: &[Polygon],
+    target: &[Polygon],
+) -> Result<(Vec<(Polygon, Polygon)>, usize), GenericError> {
+    let no_matching = || {
+        if source.len() == target.len() {
+            GenericError::Orientation
+        } else {
+            GenericError::ContourCount(source.len(), target.len())
+        }
+    };
+    let (sa, sb) = (
+        shapes(source).ok_or_else(no_matching)?,
+        shapes(target).ok_or_else(no_matching)?,
+    );
+    if sa.is_empty() || sb.is_empty() {
+        return Err(no_matching());
+    }
+    // Overlap (larger first), then cost (smaller first), of every pair of shapes.
+    let scores: Vec<Vec<(f64, f64)>> = sa
+        .iter()
+        .map(|x| {
+            sb.iter()
+                .map(|y| {
+                    let (a, b) = (&source[x.outer], &target[y.outer]);
+                    let overlap = crate::geometry::intersection_area(
+                        std::slice::from_ref(a),
+                        std::slice::from_ref(b),
+                    );
+                    (overlap, contour_cost(a, b))
+                })
+                .collect()
+        })
+        .collect();
+    // The best of `n` shapes by their `score`s: overlap larger first, then cost smaller.
+    let best = |n: usize, score: &dyn Fn(usize) -> (f64, f64)| {
+        (0..n)
+            .min_by(|&x, &y| {
+                let (a, b) = (score(x), score(y));
+                b.0.total_cmp(&a.0).then(a.1.total_cmp(&b.1))
+            })
+            .expect("shapes on both sides")
+    };
+    let (na, nb) = (sa.len(), sb.len());
+    // Each shape's best partner on the other side.
+    let best_of_source: Vec<usize> = (0..na).map(|i| best(nb, &|j| scores[i][j])).collect();
+    let best_of_target: Vec<usize> = (0..nb).map(|j| best(na, &|i| scores[i][j])).collect();
+    // Linked shapes in groups (the source's shapes as nodes 0..na, the target's after them).
+    let mut group: Vec<usize> = (0..na + nb).collect();
+    fn root(group: &mut [usize], mut v: usize) -> usize {
+        while group[v] != v {
+            group[v] = group[group[v]];
+            v = group[v];
+        }
+        v
+    }
+    let links = (0..na)
+        .map(|i| (i, best_of_source[i]))
+        .chain((0..nb).map(|j| (best_of_target[j], j)));
+    for (i, j) in links {
+        let (ri, rj) = (root(&mut group, i), root(&mut group, na + j));
+        group[ri.max(rj)] = ri.min(rj);
+    }
+    let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
+    let mut of_root = vec![usize::MAX; group.len()];
+    for v in 0..group.len() {
+        let r = root(&mut group, v);
+        if of_root[r] == usize::MAX {
+            of_root[r] = groups.len();
+            groups.push(Default::default());
+        }
+        let g = &mut groups[of_root[r]];
+        if v < na {
+            g.0.push(v);
+        } else {
+            g.1.push(v - na);
+        }
+    }
+    // Each group as stars: one shape (the centre, on the side `centre_is_source` says) and its
+    // parts on the other side. A group with one shape on a side is one star; otherwise each
+    // shape of the side with more goes to its own best partner, which must leave no shape of
+    // the other side without parts.
+    let mut stars: Vec<(bool, usize, Vec<usize>)> = Vec::new();
+    for (ga, gb) in groups {
+        if ga.len() == 1 {
+            stars.push((true, ga[0], gb));
+        } else if gb.len() == 1 {
+            stars.push((false, gb[0], ga));
+        } else {
+            let centre_is_source = ga.len() < gb.len();
+            let (centres, parts, best) = if centre_is_source {
+                (&ga, &gb, &best_of_target)
+            } else {
+                (&gb, &ga, &best_of_source)
+            };
+            for &c in centres {
+                let mine: Vec<usize> = parts.iter().copied().filter(|&p| best[p] == c).collect();
+                if mine.is_empty() {
+                    return Err(no_matching());
+                }
+                stars.push((centre_is_source, c, mine));
+            }
+        }
+    }
+    let mut rings = Vec::new();
+    let mut cut = 0;
+    // A shape's rings, its outer contour first.
+    let rings_of = |s: &Shape, all: &[Polygon]| -> Vec<Polygon> {
+        std::iter::once(s.outer)
+            .chain(s.holes.iter().copied())
+            .map(|k| all[k].clone())
+            .collect()
+    };
+    for (centre_is_source, c, parts) in stars {
+        // The centre's shapes and rings, and the parts'.
+        let (centre, centre_rings, of_parts, part_rings) = if centre_is_source {
+            (&sa[c], source, &sb, target)
+        } else {
+            (&sb[c], target, &sa, source)
+        };
+        let centre = rings_of(centre, centre_rings);
+        let parts: Vec<Vec<Polygon>> = parts
+            .iter()
+            .map(|&p| rings_of(&of_parts[p], part_rings))
+            .collect();
+        let pieces = if parts.len() == 1 {
+            vec![centre]
+        } else {
+            cut += 1;
+            cut_among(&centre, &parts).ok_or_else(no_matching)?
+        };
+        // Each part with its piece: outer contour with outer contour, holes with holes.
+        for (piece, part) in pieces.into_iter().zip(parts) {
+            if piece.len() != part.len() {
+                return Err(no_matching());
+            }
+            let holes = match_contours(&piece[1..], &part[1..]).map_err(|_| no_matching())?;
+            let pairs =
+                std::iter::once((0, 0)).chain(holes.into_iter().map(|(u, v)| (u + 1, v + 1)));
+            for (u, v) in pairs {
+                let (x, y) = (piece[u].clone(), part[v].clone());
+                rings.push(if centre_is_source { (x, y) } else { (y, x) });
+            }
+        }
+    }
+    Ok((rings, cut))
+}
+
+/// The shape `whole` (its outer contour counter-clockwise, then its holes clockwise) cut into
+/// one piece per shape of `parts` (each its outer contour first): its outline resampled (its
+/// corners kept) and triangulated, each triangle given to the part whose outer contour is
+/// nearest its centre, and of each part's triangles only the largest connected run kept (the
+/// rest go to the pieces they border), each piece's triangles joined into a shape (outer
+/// contour first). Across a stroke
+/// the triangulation of a resampled outline runs from side to side, so the cuts fall across
+/// strokes, where one font's joined stroke parts in the other's. None where a part gets no
+/// triangle or a piece is not one outer contour (with any holes).
+fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygon>>> {
+    let resampled: Vec<Polygon> = whole
+        .iter()
+        .map(|r| {
+            let n = ((perimeter(r) / STEP).round() as usize).clamp(MIN_POINTS, MAX_POINTS);
+            resample_keeping_corners(r, n.max(corners(r, CORNER_DEG).len()))
+        })
+        .collect();
+    let ring: Vec<Point> = resampled.concat();
+    let as_slices: Vec<&[Point]> = resampled.iter().map(|r| r.as_slice()).collect();
+    let tris = crate::triangulate::triangulate_rings(&as_slices).ok()?;
+    let parts: Vec<&Polygon> = parts.iter().map(|p| &p[0]).collect();
+    let corners = |t: &[u32; 3]| t.map(|v| ring[v as usize]);
+    let distance = |part: &Polygon, p: Point| -> f64 {
+        if winding(&[part], p) != 0 {
+            return 0.0;
+        }
+        (0..part.len())
+            .map(|k| {
+                let line = kurbo::Line::new(part[k], part[(k + 1) % part.len()]);
+                kurbo::ParamCurveNearest::nearest(&line, p, 1e-9).distance_sq
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut label: Vec<usize> = tris
+        .iter()
+        .map(|t| {
+            let [a, b, c] = corners(t);
+            let centre = Point::new((a.x + b.x + c.x) / 3.0, (a.y + b.y + c.y) / 3.0);
+            (0..parts.len())
+                .min_by(|&x, &y| distance(parts[x], centre).total_cmp(&distance(parts[y], centre)))
+                .expect("parts")
+        })
+        .collect();
+    // Triangles sharing an edge.
+    let mut by_edge: rustc_hash::FxHashMap<(u32, u32), Vec<usize>> = Default::default();
+    for (k, t) in tris.iter().enumerate() {
+        for e in 0..3 {
+            let (u, v) = (t[e], t[(e + 1) % 3]);
+            by_edge.entry((u.min(v), u.max(v))).or_default().push(k);
+        }
+    }
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); tris.len()];
+    for shared in by_edge.values() {
+        if let &[x, y] = shared.as_slice() {
+            neighbours[x].push(y);
+            neighbours[y].push(x);
+        }
+    }
+    // Each part's connected runs of triangles; all but the largest (by area) let go.
+    const FREE: usize = usize::MAX;
+    let area = |k: usize| signed_area(&corners(&tris[k])).abs();
+    let mut seen = vec![false; tris.len()];
+    let mut runs: Vec<Vec<Vec<usize>>> = vec![Vec::new(); parts.len()];
+    for start in 0..tris.len() {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (part, mut run, mut at) = (label[start], vec![start], 0);
+        while at < run.len() {
+            for &n in &neighbours[run[at]] {
+                if !seen[n] && label[n] == part {
+                    seen[n] = true;
+                    run.push(n);
+                }
+            }
+            at += 1;
+        }
+        runs[part].push(run);
+    }
+    for part_runs in &mut runs {
+        part_runs.sort_by(|x, y| {
+            let size = |r: &Vec<usize>| r.iter().map(|&k| area(k)).sum::<f64>();
+            size(y).total_cmp(&size(x))
+        });
+        for run in part_runs.iter().skip(1) {
+            for &k in run {
+                label[k] = FREE;
+            }
+        }
+    }
+    // Let-go triangles join a piece they border, in rounds from the kept runs outwards.
+    loop {
+        let taken: Vec<(usize, usize)> = (0..tris.len())
+            .filter(|&k| label[k] == FREE)
+            .filter_map(|k| {
+                neighbours[k]
+                    .iter()
+                    .map(|&n| label[n])
+                    .filter(|&l| l != FREE)
+                    .min()
+                    .map(|l| (k, l))
+            })
+            .collect();
+        if taken.is_empty() {
+            break;
+        }
+        for (k, l) in taken {
+            label[k] = l;
+        }
+    }
+    let mut pieces: Vec<Vec<Polygon>> = vec![Vec::new(); parts.len()];
+    for (t, &l) in tris.iter().zip(&label) {
+        if l == FREE {
+            return None;
+        }
+        pieces[l].push(corners(t).to_vec());
+    }
+    pieces
+        .into_iter()
+        .map(|triangles| {
+            let mut shape = crate::geometry::union(&triangles);
+            // The outer contour first.
+            shape.sort_by(|a, b| signed_area(b).total_cmp(&signed_area(a)));
+            let outers = shape.iter().filter(|r| signed_area(r) > 0.0).count();
+            (outers == 1).then_some(shape)
+        })
+        .collect()
+}
+
+/// How unlike two contours are: the distance of their centroids plus the difference of the
+/// square roots of their areas.
+fn contour_cost(a: &[Point], b: &[Point]) -> f64 {
+    (centroid(a) - centroid(b)).hypot()
+        + (signed_area(a).abs().sqrt() - signed_area(b).abs().sqrt()).abs()
 }
 
 fn centroid(p: &[Point]) -> Vec2 {
@@ -75,9 +419,7 @@ fn match_contours(
             if sa.signum() != sb.signum() {
                 continue;
             }
-            let cost =
-                (centroid(a) - centroid(b)).hypot() + (sa.abs().sqrt() - sb.abs().sqrt()).abs();
-            costs.push((cost, i, j));
+            costs.push((contour_cost(a, b), i, j));
         }
     }
     costs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
@@ -171,7 +513,7 @@ fn best_cyclic_start(a: &[Point], b: Vec<Point>) -> Vec<Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::rect;
+    use crate::geometry::{net_area, rect};
 
     #[test]
     fn corners_are_kept_and_counts_are_exact() {
@@ -193,7 +535,7 @@ mod tests {
         let mut hole2 = rect(40.0, 40.0, 60.0, 60.0);
         hole2.reverse();
         let b = vec![hole2, rect(10.0, 0.0, 110.0, 100.0)];
-        let mesh = generic_mesh(&a, &b).unwrap();
+        let (mesh, _) = generic_mesh(&a, &b).unwrap();
         assert_eq!(mesh.rings.len(), 3);
         assert_eq!(mesh.report.unmended, 0);
         let rings = mesh.polygons(&mesh.target);
@@ -208,10 +550,63 @@ mod tests {
         assert!(far < 25.0, "{far}");
     }
 
+    /// A bar drawn as one contour in the source and as two touching halves in the target
+    /// (a stroke one font joins and the other draws apart): the bar is cut into two pieces,
+    /// one for each half, which tile it; the morph's ends are the two glyphs.
     #[test]
-    fn different_contour_counts_have_no_matching() {
-        let a = vec![rect(0.0, 0.0, 10.0, 10.0)];
-        let b = vec![rect(0.0, 0.0, 10.0, 10.0), rect(20.0, 0.0, 30.0, 10.0)];
-        assert_eq!(generic_mesh(&a, &b), Err(GenericError::ContourCount(1, 2)));
+    fn a_joined_stroke_is_cut_to_match_its_parts() {
+        let bar = vec![rect(0.0, 0.0, 200.0, 40.0)];
+        let halves = vec![rect(0.0, 0.0, 95.0, 45.0), rect(105.0, -5.0, 210.0, 40.0)];
+        for (a, b) in [(&bar, &halves), (&halves, &bar)] {
+            let (mesh, cut) = generic_mesh(a, b).expect("a matching");
+            assert_eq!((cut, mesh.rings.len()), (1, 3), "two ring pairs");
+            for (end, glyph) in [(&mesh.source, a), (&mesh.target, b)] {
+                let rings = mesh.polygons(end);
+                assert!(
+                    (net_area(&rings) - net_area(glyph)).abs() < 1e-6,
+                    "pieces tile"
+                );
+                let iou = crate::geometry::iou(&rings, glyph);
+                assert!(iou > 1.0 - 1e-9, "the end is the glyph: IoU {iou}");
+            }
+        }
+        // Each piece lies by its own half.
+        let parts = [vec![halves[0].clone()], vec![halves[1].clone()]];
+        let pieces = cut_among(&bar, &parts).unwrap();
+        let x = |p: &[Polygon]| centroid(&p[0]).x;
+        assert!(x(&pieces[0]) < 100.0 && x(&pieces[1]) > 100.0, "{pieces:?}");
+    }
+
+    /// A ring (a square with a hole) against three bars round where it was: the ring is cut
+    /// into three pieces, one per bar, with no hole left, and the ends are the two glyphs.
+    /// Against a solid square the hole has no partner: there is no matching.
+    #[test]
+    fn a_ring_is_cut_among_bars_but_a_hole_needs_a_hole() {
+        let mut hole = rect(30.0, 30.0, 70.0, 70.0);
+        hole.reverse();
+        let ring = vec![rect(0.0, 0.0, 100.0, 100.0), hole];
+        let bars = vec![
+            rect(0.0, 0.0, 100.0, 20.0),
+            rect(0.0, 80.0, 100.0, 100.0),
+            rect(0.0, 30.0, 10.0, 70.0),
+        ];
+        let (mesh, cut) = generic_mesh(&ring, &bars).expect("a matching");
+        assert_eq!((cut, mesh.rings.len()), (1, 4), "three ring pairs");
+        // The pieces' resampling passes by the points where a cut meets the outline at a blunt
+        // angle, so the ring's end is the ring to within a ten-thousandth.
+        for (end, glyph, floor) in [
+            (&mesh.source, &ring, 0.9998),
+            (&mesh.target, &bars, 1.0 - 1e-9),
+        ] {
+            let rings = mesh.polygons(end);
+            assert!(rings.iter().all(|r| signed_area(r) > 0.0), "no hole left");
+            let iou = crate::geometry::iou(&rings, glyph);
+            assert!(iou > floor, "the end is the glyph: IoU {iou}");
+        }
+        let square = vec![rect(0.0, 0.0, 100.0, 100.0)];
+        assert_eq!(
+            generic_mesh(&ring, &square),
+            Err(GenericError::ContourCount(2, 1))
+        );
     }
 }

@@ -23,7 +23,7 @@ use crate::charset::Charset;
 use crate::error::{Error, Result};
 use crate::fit::{fit_rings, Rough};
 use crate::generic::generic_mesh;
-use crate::geometry::union;
+use crate::geometry::{filled_area, union};
 use crate::input::{Font, FontFile, Glyph};
 use crate::mesh::{compatible_triangulations, linked, stroke_rings, Mesh, MeshReport};
 use crate::outline::Outline;
@@ -112,6 +112,13 @@ pub const MIN_STROKE_IOU: f64 = 0.75;
 /// its points slid along it), so the glyph would spin and blot between the ends. Such a glyph
 /// gets the next method, and the report says why.
 pub const MAX_DETOUR: f64 = 50.0;
+
+/// A generic morph whose contours were matched by cutting a shape of one glyph among several
+/// of the other's ([`crate::generic`]) is not used where its area half-way differs from the
+/// mean of its ends' by more than this share. Of the 41 GB2312 symbols of the two benchmark
+/// pairs so cut, the four whose middle frames blot (プ in both pairs, SungtiL → FandolHei's ふ
+/// and ㄢ) change by 21–31 %, the other 37 by −7 to +19 %.
+const MAX_CUT_SWELL: f64 = 0.2;
 
 /// The intermediate t at which every mesh is checked for inverted triangles.
 pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
@@ -647,9 +654,9 @@ impl<'a> Morph<'a> {
         let clock = Instant::now();
         let result = generic_mesh(os.contours(), ot.contours())
             .map_err(|e| e.to_string())
-            .and_then(|mesh| {
+            .and_then(|(mesh, shared)| {
                 Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
-                    .map(|arap| (mesh, arap))
+                    .map(|arap| (mesh, arap, shared))
                     .map_err(|e| format!("generic mesh: {e}"))
             });
         seconds[2] += clock.elapsed().as_secs_f64();
@@ -658,7 +665,7 @@ impl<'a> Morph<'a> {
             None => e,
         };
         match result {
-            Ok((mut mesh, mut arap)) => {
+            Ok((mut mesh, mut arap, shared)) => {
                 let clock = Instant::now();
                 let mut check = check_path(&mesh, &arap);
                 if check.detour > MAX_DETOUR {
@@ -682,6 +689,24 @@ impl<'a> Morph<'a> {
                     report.straight = 0;
                     report.detour = check.detour;
                     return Err(reason(check.swing("contour")));
+                }
+                if shared > 0 {
+                    // A shape cut to stand for several is matched by area, not by points known
+                    // to correspond: where they do not, the half-way contours swell (or shrink)
+                    // as they swing, and the glyph is not morphed so.
+                    let area = |t: f64| filled_area(&mesh.polygons(&arap.at(t)));
+                    let swell = area(0.5) / (0.5 * (area(0.0) + area(1.0)));
+                    if (swell - 1.0).abs() > MAX_CUT_SWELL {
+                        return Err(reason(format!(
+                            "the glyphs have {} and {} contours, and the shapes cut to match them change area by {:.0} % half-way",
+                            os.contours().len(),
+                            ot.contours().len(),
+                            (swell - 1.0) * 100.0
+                        )));
+                    }
+                    report.warnings.push(format!(
+                        "the fonts draw it with different contours: {shared} shape(s) of one cut into pieces, one for each shape of the other it stands for"
+                    ));
                 }
                 report.folds_at = check.folds_at;
                 report.detour = check.detour;

@@ -496,3 +496,35 @@ fn the_default_fit_spends_the_inputs_points() {
     }
     assert!(finer > 0, "no glyph was fitted more closely");
 }
+
+/// Symbols one font draws joined and the other apart (the fonts-test fonts' ア and ァ: one
+/// contour in AR PL KaitiM GB and AR PL SungtiL GB, two in WenQuanYi Micro Hei and FandolHei,
+/// and ± the other way round in SungtiL → FandolHei) are morphed, not copied from an end: by
+/// the generic method with the joined shape cut among the parts, which the report says; their
+/// t = 0 and t = 1 are the two fonts' glyphs.
+#[test]
+fn glyphs_drawn_joined_in_one_font_and_apart_in_the_other_are_morphed() {
+    for (a, b, chars) in [(KAI, HEI, "アァ"), (SONG, FANDOL, "アァ±")] {
+        let (fa, fb) = (open_font(a), open_font(b));
+        let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
+        let charset = Charset::from_chars(chars.chars());
+        let out = morph_fonts(&source, &target, &[0.0, 1.0], &options(charset.clone())).unwrap();
+        for g in &out.report.per_glyph {
+            assert_eq!(g.method, Method::Generic, "{a} {}: {:?}", g.ch, g.reason);
+            assert!(
+                g.warnings.iter().any(|w| w.contains("different contours")),
+                "{a} {}: {:?}",
+                g.ch,
+                g.warnings
+            );
+        }
+        for (k, input) in [(0, &source), (1, &target)] {
+            let file = parse_bytes(out.fonts[k].clone());
+            let c = compare_fonts(input, &Font::parse(&file).unwrap(), &charset);
+            assert_eq!(c.glyphs.len(), chars.chars().count());
+            for g in &c.glyphs {
+                assert!(g.iou >= 0.98, "{a} t={k} {}: IoU {}", g.ch, g.iou);
+            }
+        }
+    }
+}
