@@ -112,9 +112,11 @@ fn shapes(rings: &[Polygon]) -> Option<Vec<Shape>> {
 /// groups; a group of several shapes on both sides is split into stars by the links of the
 /// side with more. Each star is one shape on one side and one or more on the other:
 /// - one and one: outer contour with outer contour, holes with holes ([`match_contours`]);
-/// - one (the whole) and several (its parts), none with holes: the whole is cut into one piece
-///   per part ([`cut_among`]), and each part is paired with its piece, so that the pieces' union
-///   is the whole at its end of the morph and the parts' at the other.
+/// - one (the whole) and several (its parts): the whole is cut into one piece per part
+///   ([`cut_among`]), and each part is paired with its piece, holes with holes, so that the
+///   pieces' union is the whole at its end of the morph and the parts' at the other.
+///
+/// There is no matching where a pair's holes do not pair one to one.
 ///
 /// Returns the ring pairs, source ring first, and how many shapes were cut so.
 fn match_shapes(
