@@ -18,7 +18,6 @@ use faer::linalg::solvers::Solve;
 use faer::sparse::{SparseColMat, Triplet};
 use kurbo::{Point, Vec2};
 use nalgebra::Matrix2;
-use rustc_hash::FxHashMap as HashMap;
 
 /// Why an interpolation cannot be set up.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -141,27 +140,9 @@ impl Interpolator {
         // so that neighbours agree and no rotation chain can build up a whole turn: walking
         // from triangle to triangle and choosing each angle nearest its neighbour's lets one
         // badly matched triangle pass a 2π offset to every triangle after it, which then spins
-        // through a full turn as t goes from 0 to 1. Parts are found by sorting
-        // (edge, triangle) pairs, so that triangles sharing an edge are neighbours.
-        let mut edge_tris: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * tris.len());
-        for (i, t) in tris.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                edge_tris.push(((a.min(b), a.max(b)), i as u32));
-            }
-        }
-        edge_tris.sort_unstable();
-        // Per triangle, the triangles across each of its edges.
-        let mut across: Vec<Vec<u32>> = vec![Vec::new(); tris.len()];
-        for run in edge_tris.chunk_by(|x, y| x.0 == y.0) {
-            for &(_, i) in run {
-                for &(_, j) in run {
-                    if i != j {
-                        across[i as usize].push(j);
-                    }
-                }
-            }
-        }
+        // through a full turn as t goes from 0 to 1. Triangles sharing an edge are neighbours
+        // ([`crate::triangulate::neighbours`]).
+        let across = crate::triangulate::neighbours(tris);
         let mut seen = vec![false; tris.len()];
         let mut stack = Vec::new();
         let mut part = Vec::new();
@@ -195,44 +176,17 @@ impl Interpolator {
             }
         }
         // Connected components over vertices.
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], x: usize) -> usize {
-            let mut r = x;
-            while p[r] != r {
-                r = p[r];
-            }
-            let mut y = x;
-            while p[y] != r {
-                let next = p[y];
-                p[y] = r;
-                y = next;
-            }
-            r
-        }
+        let mut sets = crate::disjoint::DisjointSets::new(n);
         let mut used = vec![false; n];
         for t in tris {
             for &v in t {
                 used[v as usize] = true;
             }
-            let r0 = find(&mut parent, t[0] as usize);
             for &v in &t[1..] {
-                let r = find(&mut parent, v as usize);
-                parent[r] = r0;
+                sets.union(v as usize, t[0] as usize);
             }
         }
-        let mut comp_of: HashMap<usize, usize> = HashMap::default();
-        let mut components: Vec<Vec<usize>> = Vec::new();
-        for v in 0..n {
-            if !used[v] {
-                continue;
-            }
-            let r = find(&mut parent, v);
-            let c = *comp_of.entry(r).or_insert_with(|| {
-                components.push(Vec::new());
-                components.len() - 1
-            });
-            components[c].push(v);
-        }
+        let components = sets.groups(|v| used[v]);
         // Pin the first vertex of each component; number the free ones.
         let mut column = vec![None; n];
         let mut pinned = vec![false; n];

@@ -15,6 +15,7 @@
 //! union is that end's glyph. Only where holes do not pair up (a counter in one font, none in
 //! the other) is there no matching, and the caller falls back to the nearer endpoint glyph.
 
+use crate::disjoint::DisjointSets;
 use crate::geometry::{corners, perimeter, resample_open_n, signed_area, Polygon};
 use crate::mesh::Mesh;
 use crate::triangulate::winding;
@@ -76,7 +77,6 @@ pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<(Mesh, usi
 
 /// An outer contour (counter-clockwise) and the holes (clockwise) that lie inside it, as
 /// indices into a glyph's contours.
-#[derive(Debug, Clone, PartialEq)]
 struct Shape {
     outer: usize,
     holes: Vec<usize>,
@@ -167,36 +167,17 @@ fn match_shapes(
     let best_of_source: Vec<usize> = (0..na).map(|i| best(nb, &|j| scores[i][j])).collect();
     let best_of_target: Vec<usize> = (0..nb).map(|j| best(na, &|i| scores[i][j])).collect();
     // Linked shapes in groups (the source's shapes as nodes 0..na, the target's after them).
-    let mut group: Vec<usize> = (0..na + nb).collect();
-    fn root(group: &mut [usize], mut v: usize) -> usize {
-        while group[v] != v {
-            group[v] = group[group[v]];
-            v = group[v];
-        }
-        v
+    let mut sets = DisjointSets::new(na + nb);
+    for i in 0..na {
+        sets.union(i, na + best_of_source[i]);
     }
-    let links = (0..na)
-        .map(|i| (i, best_of_source[i]))
-        .chain((0..nb).map(|j| (best_of_target[j], j)));
-    for (i, j) in links {
-        let (ri, rj) = (root(&mut group, i), root(&mut group, na + j));
-        group[ri.max(rj)] = ri.min(rj);
+    for j in 0..nb {
+        sets.union(best_of_target[j], na + j);
     }
-    let mut groups: Vec<(Vec<usize>, Vec<usize>)> = Vec::new();
-    let mut of_root = vec![usize::MAX; group.len()];
-    for v in 0..group.len() {
-        let r = root(&mut group, v);
-        if of_root[r] == usize::MAX {
-            of_root[r] = groups.len();
-            groups.push(Default::default());
-        }
-        let g = &mut groups[of_root[r]];
-        if v < na {
-            g.0.push(v);
-        } else {
-            g.1.push(v - na);
-        }
-    }
+    let groups = sets.groups(|_| true).into_iter().map(|g| {
+        let (ga, gb): (Vec<usize>, Vec<usize>) = g.into_iter().partition(|&v| v < na);
+        (ga, gb.into_iter().map(|v| v - na).collect::<Vec<usize>>())
+    });
     // Each group as stars: one shape (the centre, on the side `centre_is_source` says) and its
     // parts on the other side. A group with one shape on a side is one star; otherwise each
     // shape of the side with more goes to its own best partner, which must leave no shape of
@@ -272,10 +253,9 @@ fn match_shapes(
 /// corners kept) and triangulated, each triangle given to the part whose outer contour is
 /// nearest its centre, and of each part's triangles only the largest connected run kept (the
 /// rest go to the pieces they border), each piece's triangles joined into a shape (outer
-/// contour first). Across a stroke
-/// the triangulation of a resampled outline runs from side to side, so the cuts fall across
-/// strokes, where one font's joined stroke parts in the other's. None where a part gets no
-/// triangle or a piece is not one outer contour (with any holes).
+/// contour first). Across a stroke the triangulation of a resampled outline runs from side to
+/// side, so the cuts fall across strokes, where one font's joined stroke parts in the other's.
+/// None where a part gets no triangle or a piece is not one outer contour (with any holes).
 fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygon>>> {
     let resampled: Vec<Polygon> = whole
         .iter()
@@ -306,30 +286,18 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
             let [a, b, c] = corners(t);
             let centre = Point::new((a.x + b.x + c.x) / 3.0, (a.y + b.y + c.y) / 3.0);
             (0..parts.len())
-                .min_by(|&x, &y| distance(parts[x], centre).total_cmp(&distance(parts[y], centre)))
+                .map(|x| (distance(parts[x], centre), x))
+                .min_by(|x, y| x.0.total_cmp(&y.0))
                 .expect("parts")
+                .1
         })
         .collect();
-    // Triangles sharing an edge.
-    let mut by_edge: rustc_hash::FxHashMap<(u32, u32), Vec<usize>> = Default::default();
-    for (k, t) in tris.iter().enumerate() {
-        for e in 0..3 {
-            let (u, v) = (t[e], t[(e + 1) % 3]);
-            by_edge.entry((u.min(v), u.max(v))).or_default().push(k);
-        }
-    }
-    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); tris.len()];
-    for shared in by_edge.values() {
-        if let &[x, y] = shared.as_slice() {
-            neighbours[x].push(y);
-            neighbours[y].push(x);
-        }
-    }
+    let neighbours = crate::triangulate::neighbours(&tris);
     // Each part's connected runs of triangles; all but the largest (by area) let go.
     const FREE: usize = usize::MAX;
     let area = |k: usize| signed_area(&corners(&tris[k])).abs();
     let mut seen = vec![false; tris.len()];
-    let mut runs: Vec<Vec<Vec<usize>>> = vec![Vec::new(); parts.len()];
+    let mut runs: Vec<Vec<(f64, Vec<usize>)>> = vec![Vec::new(); parts.len()];
     for start in 0..tris.len() {
         if seen[start] {
             continue;
@@ -338,6 +306,7 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
         let (part, mut run, mut at) = (label[start], vec![start], 0);
         while at < run.len() {
             for &n in &neighbours[run[at]] {
+                let n = n as usize;
                 if !seen[n] && label[n] == part {
                     seen[n] = true;
                     run.push(n);
@@ -345,16 +314,17 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
             }
             at += 1;
         }
-        runs[part].push(run);
+        runs[part].push((run.iter().map(|&k| area(k)).sum(), run));
     }
-    for part_runs in &mut runs {
-        part_runs.sort_by(|x, y| {
-            let size = |r: &Vec<usize>| r.iter().map(|&k| area(k)).sum::<f64>();
-            size(y).total_cmp(&size(x))
-        });
-        for run in part_runs.iter().skip(1) {
-            for &k in run {
-                label[k] = FREE;
+    for part_runs in &runs {
+        // The first of the largest.
+        let largest =
+            (0..part_runs.len()).min_by(|&x, &y| part_runs[y].0.total_cmp(&part_runs[x].0));
+        for (r, (_, run)) in part_runs.iter().enumerate() {
+            if Some(r) != largest {
+                for &k in run {
+                    label[k] = FREE;
+                }
             }
         }
     }
@@ -365,7 +335,7 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
             .filter_map(|k| {
                 neighbours[k]
                     .iter()
-                    .map(|&n| label[n])
+                    .map(|&n| label[n as usize])
                     .filter(|&l| l != FREE)
                     .min()
                     .map(|l| (k, l))

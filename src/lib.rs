@@ -24,6 +24,7 @@ pub mod compare;
 pub mod convert;
 pub mod cpd;
 pub mod decompose;
+pub mod disjoint;
 pub mod draw;
 pub mod error;
 pub mod fit;

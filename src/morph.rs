@@ -654,9 +654,9 @@ impl<'a> Morph<'a> {
         let clock = Instant::now();
         let result = generic_mesh(os.contours(), ot.contours())
             .map_err(|e| e.to_string())
-            .and_then(|(mesh, shared)| {
+            .and_then(|(mesh, cut)| {
                 Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
-                    .map(|arap| (mesh, arap, shared))
+                    .map(|arap| (mesh, arap, cut))
                     .map_err(|e| format!("generic mesh: {e}"))
             });
         seconds[2] += clock.elapsed().as_secs_f64();
@@ -665,7 +665,7 @@ impl<'a> Morph<'a> {
             None => e,
         };
         match result {
-            Ok((mut mesh, mut arap, shared)) => {
+            Ok((mut mesh, mut arap, cut)) => {
                 let clock = Instant::now();
                 let mut check = check_path(&mesh, &arap);
                 if check.detour > MAX_DETOUR {
@@ -690,12 +690,13 @@ impl<'a> Morph<'a> {
                     report.detour = check.detour;
                     return Err(reason(check.swing("contour")));
                 }
-                if shared > 0 {
+                if cut > 0 {
                     // A shape cut to stand for several is matched by area, not by points known
                     // to correspond: where they do not, the half-way contours swell (or shrink)
                     // as they swing, and the glyph is not morphed so.
-                    let area = |t: f64| filled_area(&mesh.polygons(&arap.at(t)));
-                    let swell = area(0.5) / (0.5 * (area(0.0) + area(1.0)));
+                    let area = |points: &[Point]| filled_area(&mesh.polygons(points));
+                    let ends = 0.5 * (area(&mesh.source) + area(&mesh.target));
+                    let swell = area(&arap.at(0.5)) / ends;
                     if (swell - 1.0).abs() > MAX_CUT_SWELL {
                         return Err(reason(format!(
                             "the glyphs have {} and {} contours, and the shapes cut to match them change area by {:.0} % half-way",
@@ -705,7 +706,7 @@ impl<'a> Morph<'a> {
                         )));
                     }
                     report.warnings.push(format!(
-                        "the fonts draw it with different contours: {shared} shape(s) of one cut into pieces, one for each shape of the other it stands for"
+                        "the fonts draw it with different contours: {cut} shape(s) of one cut into pieces, one for each shape of the other it stands for"
                     ));
                 }
                 report.folds_at = check.folds_at;

@@ -644,25 +644,12 @@ fn connection_triangles(strokes: &[StrokeTemplate]) -> Vec<[VertexRef; 3]> {
         }
     }
     pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
-    let mut parent: Vec<usize> = (0..m).collect();
-    fn find(p: &mut [usize], x: usize) -> usize {
-        let mut r = x;
-        while p[r] != r {
-            r = p[r];
-        }
-        p[x] = r;
-        r
-    }
-    let mut out = Vec::new();
-    for (_, a, b) in pairs {
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-        if ra == rb {
-            continue;
-        }
-        parent[ra] = rb;
-        out.push(connect(strokes, a, b));
-    }
-    out
+    let mut sets = crate::disjoint::DisjointSets::new(m);
+    pairs
+        .into_iter()
+        .filter(|&(_, a, b)| sets.union(a, b))
+        .map(|(_, a, b)| connect(strokes, a, b))
+        .collect()
 }
 
 /// The best-shaped triangle with one or two corners on each of strokes `a` and `b`, near where

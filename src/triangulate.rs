@@ -385,6 +385,30 @@ pub fn triangles_area(pts: &[Point], tris: &[[u32; 3]]) -> f64 {
         .sum()
 }
 
+/// Per triangle, the triangles that share one of its edges (found by sorting (edge, triangle)
+/// pairs), in the order of those edges' sorted corners.
+pub fn neighbours(tris: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut edge_tris: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * tris.len());
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            edge_tris.push(((a.min(b), a.max(b)), i as u32));
+        }
+    }
+    edge_tris.sort_unstable();
+    let mut across: Vec<Vec<u32>> = vec![Vec::new(); tris.len()];
+    for run in edge_tris.chunk_by(|x, y| x.0 == y.0) {
+        for &(_, i) in run {
+            for &(_, j) in run {
+                if i != j {
+                    across[i as usize].push(j);
+                }
+            }
+        }
+    }
+    across
+}
+
 /// Shape quality of a triangle: twice its signed area over its longest edge squared (√3/2 for
 /// an equilateral triangle, 0 for a flat or degenerate one, negative if inverted).
 pub fn fatness([a, b, c]: [Point; 3]) -> f64 {
