@@ -23,7 +23,7 @@ FREQUENT = (
     "定女问力机给等几很业最间新什打便位因重被走电四第门相次东政海口使教西再平真听世气信北少关并内"
 )
 DEMO = "永国字体书法"  # the characters the README and previews show
-SYMBOLS = "　、。・―～…“”《》【】±×÷∶√≠≤≥∞℃￥§№☆★○●◎◇◆□■△▲※→←↑↓⒈⑴①㈠ⅠⅫ！＂＃％＆（）＊＋，－．／０１９：；＜＝＞？＠ＡＺ［＼］ａｚ｛｜｝ぁあゑんァアヶΑΩαωАЯаяāáǎàㄅㄩ─┼╋"
+SYMBOLS = "　、。・―～…“”《》【】±×÷∶√≠≤≥∞℃￥§№☆★○●◎◇◆□■△▲※→←↑↓⒈⑴①㈠ⅠⅫ！＂＃％＆（）＊＋，－．／０１９：；＜＝＞？＠ＡＺ［＼］ａｚ｛｜｝ぁあゑんァアヶΑΩαδσωАЯаяāáǎàㄅㄩ─┼╋"
 FONTS = [  # (source file, face number, output name)
     ("gkai00mp.ttf", 0, "gkai00mp-subset.ttf"),
     ("gbsn00lp.ttf", 0, "gbsn00lp-subset.ttf"),

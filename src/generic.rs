@@ -12,12 +12,19 @@
 //! outer contour with the holes inside it, [`shapes`]), by overlap ([`match_shapes`]): a shape
 //! that stands for several of the other glyph's is cut among them ([`cut_among`]), and each
 //! part morphs into its piece. The pieces tile the shape, so at each end the morphed contours'
-//! union is that end's glyph. Only where holes do not pair up (a counter in one font, none in
-//! the other) is there no matching, and the caller falls back to the nearer endpoint glyph.
+//! union is that end's glyph. A hole that one glyph has and the other lacks, where the other's
+//! counter is open (a stroke stopping short of a bowl), is opened into its outer contour by a
+//! cut of no width across that opening ([`open_holes`]), so the one contour morphs into the
+//! other and the cut widens into the opening. Only where holes still do not pair up (a counter
+//! in one font filled in the other) is there no matching, and the caller falls back to the
+//! nearer endpoint glyph.
 
 use crate::disjoint::DisjointSets;
-use crate::geometry::{corners, perimeter, resample_open_n, signed_area, Polygon};
+use crate::geometry::{
+    bbox, corners, intersection_area, perimeter, resample_open_n, signed_area, split_edges, Polygon,
+};
 use crate::mesh::Mesh;
+use crate::simple::segment_meets_ring;
 use crate::triangulate::winding;
 use kurbo::{Point, Vec2};
 
@@ -40,22 +47,43 @@ pub enum GenericError {
     Empty,
 }
 
-/// The compatible mesh of two glyphs' contours, and how many shapes of either glyph were cut
-/// to stand for several of the other's ([`match_shapes`]; 0 where the contours pair one to one).
-pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<(Mesh, usize), GenericError> {
+/// What the matching of two glyphs' contours had to change where they do not pair one to one
+/// (both 0 where they do).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Matching {
+    /// Shapes of either glyph cut to stand for several of the other's ([`cut_among`]).
+    pub cut: usize,
+    /// Holes of either glyph opened into their outer contour where the other glyph has the
+    /// counter open ([`open_holes`]).
+    pub opened: usize,
+}
+
+impl Matching {
+    /// Whether the glyphs were matched by anything but contour to contour.
+    pub fn reshaped(&self) -> bool {
+        self.cut + self.opened > 0
+    }
+}
+
+/// The compatible mesh of two glyphs' contours, and what the matching had to change
+/// ([`match_shapes`]; nothing where the contours pair one to one).
+pub fn generic_mesh(
+    source: &[Polygon],
+    target: &[Polygon],
+) -> Result<(Mesh, Matching), GenericError> {
     if source.is_empty() || target.is_empty() {
         return Err(GenericError::Empty);
     }
     let one_to_one = (source.len() == target.len())
         .then(|| match_contours(source, target).ok())
         .flatten();
-    let (pairs, shared) = match one_to_one {
+    let (pairs, matching) = match one_to_one {
         Some(pairs) => (
             pairs
                 .into_iter()
                 .map(|(i, j)| (source[i].clone(), target[j].clone()))
                 .collect(),
-            0,
+            Matching::default(),
         ),
         None => match_shapes(source, target)?,
     };
@@ -72,7 +100,7 @@ pub fn generic_mesh(source: &[Polygon], target: &[Polygon]) -> Result<(Mesh, usi
         let rb = best_cyclic_start(&ra, resample_keeping_corners(b, n));
         mesh.push_ring(&ra, &rb, None);
     }
-    Ok((mesh, shared))
+    Ok((mesh, matching))
 }
 
 /// An outer contour (counter-clockwise) and the holes (clockwise) that lie inside it, as
@@ -118,11 +146,14 @@ fn shapes(rings: &[Polygon]) -> Option<Vec<Shape>> {
 ///
 /// There is no matching where a pair's holes do not pair one to one.
 ///
-/// Returns the ring pairs, source ring first, and how many shapes were cut so.
+/// Where a piece and its part still differ in holes (a counter one font closes and the other
+/// leaves open), each hole the other lacks is opened into its outer contour ([`open_holes`]).
+///
+/// Returns the ring pairs, source ring first, and what was cut and opened.
 fn match_shapes(
     source: &[Polygon],
     target: &[Polygon],
-) -> Result<(Vec<(Polygon, Polygon)>, usize), GenericError> {
+) -> Result<(Vec<(Polygon, Polygon)>, Matching), GenericError> {
     let no_matching = || {
         if source.len() == target.len() {
             GenericError::Orientation
@@ -144,10 +175,8 @@ fn match_shapes(
             sb.iter()
                 .map(|y| {
                     let (a, b) = (&source[x.outer], &target[y.outer]);
-                    let overlap = crate::geometry::intersection_area(
-                        std::slice::from_ref(a),
-                        std::slice::from_ref(b),
-                    );
+                    let overlap =
+                        intersection_area(std::slice::from_ref(a), std::slice::from_ref(b));
                     (overlap, contour_cost(a, b))
                 })
                 .collect()
@@ -205,7 +234,7 @@ fn match_shapes(
         }
     }
     let mut rings = Vec::new();
-    let mut cut = 0;
+    let mut matching = Matching::default();
     // A shape's rings, its outer contour first.
     let rings_of = |s: &Shape, all: &[Polygon]| -> Vec<Polygon> {
         std::iter::once(s.outer)
@@ -228,14 +257,14 @@ fn match_shapes(
         let pieces = if parts.len() == 1 {
             vec![centre]
         } else {
-            cut += 1;
+            matching.cut += 1;
             cut_among(&centre, &parts).ok_or_else(no_matching)?
         };
-        // Each part with its piece: outer contour with outer contour, holes with holes.
-        for (piece, part) in pieces.into_iter().zip(parts) {
-            if piece.len() != part.len() {
-                return Err(no_matching());
-            }
+        // Each part with its piece: outer contour with outer contour, holes with holes, a
+        // hole one has and the other lacks opened into its outer contour first.
+        for (mut piece, mut part) in pieces.into_iter().zip(parts) {
+            matching.opened += open_holes(&mut piece, &part).ok_or_else(no_matching)?;
+            matching.opened += open_holes(&mut part, &piece).ok_or_else(no_matching)?;
             let holes = match_contours(&piece[1..], &part[1..]).map_err(|_| no_matching())?;
             let pairs =
                 std::iter::once((0, 0)).chain(holes.into_iter().map(|(u, v)| (u + 1, v + 1)));
@@ -245,7 +274,7 @@ fn match_shapes(
             }
         }
     }
-    Ok((rings, cut))
+    Ok((rings, matching))
 }
 
 /// The shape `whole` (its outer contour counter-clockwise, then its holes clockwise) cut into
@@ -365,6 +394,126 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
             (outers == 1).then_some(shape)
         })
         .collect()
+}
+
+/// Points along a ring no farther apart than this (template units) where an opening may end.
+const OPENING_SPACING: f64 = 3.0;
+/// The openings tried start this far apart along the hole (template units).
+const OPENING_START_STEP: f64 = 6.0;
+/// An opening's path is read for the other glyph's ink at points this far apart.
+const OPENING_STEP: f64 = 2.0;
+/// An opening runs where the other glyph has no ink: at most this share of it may cross ink.
+const MAX_OPENING_INK: f64 = 0.25;
+
+/// Opens holes of `shape` (its outer contour first, then its holes) into its outer contour
+/// ([`opening`]) until it has no more holes than `other`, the shape it is matched with in the
+/// other glyph: first the holes that overlap `other`'s holes least, of those the smallest.
+/// Returns how many were opened; None where a hole cannot be opened.
+fn open_holes(shape: &mut Vec<Polygon>, other: &[Polygon]) -> Option<usize> {
+    let mut opened = 0;
+    // `other` laid over the shape, box on box: the two fonts place and size a glyph
+    // differently, and the opening is sought where `other`'s counter opens.
+    let (a, b) = (bbox(&shape[0]), bbox(&other[0]));
+    let (sx, sy) = ((a.2 - a.0) / (b.2 - b.0), (a.3 - a.1) / (b.3 - b.1));
+    let placed: Vec<Polygon> = other
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|p| Point::new(a.0 + (p.x - b.0) * sx, a.1 + (p.y - b.1) * sy))
+                .collect()
+        })
+        .collect();
+    while shape.len() > other.len() {
+        let overlap = |h: &Polygon| {
+            other[1..]
+                .iter()
+                .map(|o| intersection_area(std::slice::from_ref(h), std::slice::from_ref(o)))
+                .fold(0.0, f64::max)
+        };
+        let key = |h: &Polygon| (overlap(h), signed_area(h).abs());
+        let h = (1..shape.len())
+            .min_by(|&x, &y| {
+                let (a, b) = (key(&shape[x]), key(&shape[y]));
+                a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1))
+            })
+            .expect("a hole");
+        let hole = shape.remove(h);
+        shape[0] = opening(&shape[0], &hole, &shape[1..], &placed)?;
+        opened += 1;
+    }
+    Some(opened)
+}
+
+/// The outer contour `outer` joined to its hole `hole` by a cut of no width: the keyhole
+/// polygon that runs round the outer contour from the cut's end back to it, along the cut,
+/// round the hole and back along the cut. It holds the same ink with one hole fewer, so it can
+/// be matched with a contour of the other glyph, `other`, whose counter there is open; as the
+/// morph runs, the cut widens into `other`'s opening (or closes from it), and at the end where
+/// it has no width the union of the rings is the glyph with its hole again.
+///
+/// The cut runs from a point of the hole to a point of the outer contour across the ink, where
+/// `other` (the matched shape's rings) has least ink — across the mouth of its open counter —
+/// crossing none of the shape's rings (`rest`: its other holes); of such cuts the shortest.
+/// None where every cut runs mostly through `other`'s ink (its counter is filled, not open)
+/// or none can be drawn.
+fn opening(
+    outer: &[Point],
+    hole: &[Point],
+    rest: &[Polygon],
+    other: &[Polygon],
+) -> Option<Polygon> {
+    let outer = split_edges(outer, OPENING_SPACING);
+    let hole = split_edges(hole, OPENING_SPACING);
+    // (ink along the cut, its length, outer vertex, hole vertex), least ink then shortest.
+    let mut best: Option<(f64, f64, usize, usize)> = None;
+    let mut along = f64::INFINITY;
+    for j in 0..hole.len() {
+        along += (hole[j] - hole[(j + hole.len() - 1) % hole.len()]).hypot();
+        if along < OPENING_START_STEP {
+            continue;
+        }
+        along = 0.0;
+        let h = hole[j];
+        let d: Vec<f64> = outer.iter().map(|o| (*o - h).hypot()).collect();
+        let reach = 2.0 * d.iter().copied().fold(f64::INFINITY, f64::min) + OPENING_SPACING;
+        for (i, &len) in d.iter().enumerate() {
+            if len > reach || best.is_some_and(|b| b.0 == 0.0 && len >= b.1) {
+                continue;
+            }
+            let o = outer[i];
+            let steps = (len / OPENING_STEP).ceil().max(1.0) as usize;
+            let mut inked = 0;
+            for k in 0..steps {
+                if winding(other, h.lerp(o, (k as f64 + 0.5) / steps as f64)) != 0 {
+                    inked += 1;
+                    if best.is_some_and(|b| b.0 == 0.0) {
+                        break;
+                    }
+                }
+            }
+            let ink = inked as f64 / steps as f64 * len;
+            if best.is_some_and(|b| (ink, len) >= (b.0, b.1)) {
+                continue;
+            }
+            let crosses = segment_meets_ring(h, o, &outer, |e, f| e == i || f == i)
+                || segment_meets_ring(h, o, &hole, |e, f| e == j || f == j)
+                || rest
+                    .iter()
+                    .any(|r| segment_meets_ring(h, o, r, |_, _| false));
+            if !crosses {
+                best = Some((ink, len, i, j));
+            }
+        }
+    }
+    let (ink, len, i, j) = best?;
+    if ink > MAX_OPENING_INK * len {
+        return None;
+    }
+    let (n, m) = (outer.len(), hole.len());
+    let mut ring = Vec::with_capacity(n + m + 2);
+    ring.extend((0..=n).map(|k| outer[(i + k) % n]));
+    ring.extend((0..=m).map(|k| hole[(j + k) % m]));
+    Some(ring)
 }
 
 /// How unlike two contours are: the distance of their centroids plus the difference of the
@@ -530,8 +679,12 @@ mod tests {
         let bar = vec![rect(0.0, 0.0, 200.0, 40.0)];
         let halves = vec![rect(0.0, 0.0, 95.0, 45.0), rect(105.0, -5.0, 210.0, 40.0)];
         for (a, b) in [(&bar, &halves), (&halves, &bar)] {
-            let (mesh, cut) = generic_mesh(a, b).expect("a matching");
-            assert_eq!((cut, mesh.rings.len()), (1, 3), "two ring pairs");
+            let (mesh, matching) = generic_mesh(a, b).expect("a matching");
+            assert_eq!(
+                (matching.cut, matching.opened, mesh.rings.len()),
+                (1, 0, 3),
+                "two ring pairs"
+            );
             for (end, glyph) in [(&mesh.source, a), (&mesh.target, b)] {
                 let rings = mesh.polygons(end);
                 assert!(
@@ -549,9 +702,86 @@ mod tests {
         assert!(x(&pieces[0]) < 100.0 && x(&pieces[1]) > 100.0, "{pieces:?}");
     }
 
+    /// A ring (a square with a hole) against a C (the same square, its counter open through a
+    /// gap in the right side): the hole is opened into the outer contour by a cut across the
+    /// C's gap, either way round, and the ends are the two glyphs (the cut has no width, so
+    /// the union of the ring's end has its hole again). A C whose gap is moved to the bottom
+    /// moves the cut with it.
+    #[test]
+    fn a_counter_closed_in_one_glyph_and_open_in_the_other_is_opened_where_it_opens() {
+        let mut hole = rect(30.0, 30.0, 70.0, 70.0);
+        hole.reverse();
+        let ring = vec![rect(0.0, 0.0, 100.0, 100.0), hole];
+        // The C, counter-clockwise: round the outside, in through the gap (y 45..55), round
+        // the counter clockwise, out again.
+        let c = |gap_at_bottom: bool| -> Vec<Polygon> {
+            let right: Vec<(f64, f64)> = vec![
+                (0.0, 0.0),
+                (100.0, 0.0),
+                (100.0, 45.0),
+                (70.0, 45.0),
+                (70.0, 30.0),
+                (30.0, 30.0),
+                (30.0, 70.0),
+                (70.0, 70.0),
+                (70.0, 55.0),
+                (100.0, 55.0),
+                (100.0, 100.0),
+                (0.0, 100.0),
+            ];
+            // Turned a quarter clockwise about the centre, the gap goes to the bottom.
+            let turn = |(x, y): (f64, f64)| {
+                if gap_at_bottom {
+                    Point::new(y, 100.0 - x)
+                } else {
+                    Point::new(x, y)
+                }
+            };
+            vec![right.into_iter().map(turn).collect()]
+        };
+        for gap_at_bottom in [false, true] {
+            let c = c(gap_at_bottom);
+            assert!(signed_area(&c[0]) > 0.0);
+            for (a, b, ring_is_source) in [(&ring, &c, true), (&c, &ring, false)] {
+                let (mesh, matching) = generic_mesh(a, b).expect("a matching");
+                assert_eq!(matching, Matching { cut: 0, opened: 1 });
+                assert_eq!(mesh.rings.len(), 2, "one ring pair");
+                for (end, glyph) in [(&mesh.source, a), (&mesh.target, b)] {
+                    let iou = crate::geometry::iou(&mesh.polygons(end), glyph);
+                    assert!(iou > 0.9999, "the end is the glyph: IoU {iou}");
+                    let union = crate::geometry::union(&mesh.polygons(end));
+                    assert_eq!(union.len(), glyph.len(), "{union:?}");
+                }
+                // The cut: the points the opened ring passes twice (its ends and its samples),
+                // across the gap, from the hole to the outside.
+                let opened = if ring_is_source {
+                    &mesh.source
+                } else {
+                    &mesh.target
+                };
+                let twice: Vec<Point> = opened
+                    .iter()
+                    .filter(|p| opened.iter().filter(|q| q == p).count() == 2)
+                    .copied()
+                    .collect();
+                let along = |p: &Point| if gap_at_bottom { 100.0 - p.y } else { p.x };
+                let reach = twice
+                    .iter()
+                    .map(along)
+                    .fold((f64::INFINITY, 0.0_f64), |r, x| (r.0.min(x), r.1.max(x)));
+                assert_eq!(reach, (70.0, 100.0), "{twice:?}");
+                for p in twice {
+                    let across = if gap_at_bottom { p.x } else { p.y };
+                    assert!((45.0..=55.0).contains(&across), "{p:?}");
+                }
+            }
+        }
+    }
+
     /// A ring (a square with a hole) against three bars round where it was: the ring is cut
     /// into three pieces, one per bar, with no hole left, and the ends are the two glyphs.
-    /// Against a solid square the hole has no partner: there is no matching.
+    /// Against a solid square the hole has no partner, and cannot be opened, for the square's
+    /// counter is filled, not open: there is no matching.
     #[test]
     fn a_ring_is_cut_among_bars_but_a_hole_needs_a_hole() {
         let mut hole = rect(30.0, 30.0, 70.0, 70.0);
@@ -562,8 +792,12 @@ mod tests {
             rect(0.0, 80.0, 100.0, 100.0),
             rect(0.0, 30.0, 10.0, 70.0),
         ];
-        let (mesh, cut) = generic_mesh(&ring, &bars).expect("a matching");
-        assert_eq!((cut, mesh.rings.len()), (1, 4), "three ring pairs");
+        let (mesh, matching) = generic_mesh(&ring, &bars).expect("a matching");
+        assert_eq!(
+            (matching.cut, matching.opened, mesh.rings.len()),
+            (1, 0, 4),
+            "three ring pairs"
+        );
         // The pieces' resampling passes by the points where a cut meets the outline at a blunt
         // angle, so the ring's end is the ring to within a ten-thousandth.
         for (end, glyph, floor) in [

@@ -170,6 +170,20 @@ pub fn resample_closed(ring: &[Point], step: f64) -> Polygon {
         .collect()
 }
 
+/// The ring with every edge longer than `step` split evenly into pieces no longer: the same
+/// boundary, point for point, with points along its straight runs (where the skeleton's
+/// triangulation needs them, and where the generic morph's openings may end).
+pub fn split_edges(ring: &[Point], step: f64) -> Polygon {
+    let n = ring.len();
+    let mut out = Vec::with_capacity(n);
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[(i + 1) % n]);
+        let pieces = ((b - a).hypot() / step).ceil().max(1.0) as usize;
+        out.extend((0..pieces).map(|k| a.lerp(b, k as f64 / pieces as f64)));
+    }
+    out
+}
+
 /// Indices of the vertices of a closed ring where the boundary turns by more than `deg`
 /// degrees (its corners).
 pub fn corners(ring: &[Point], deg: f64) -> Vec<usize> {

@@ -23,7 +23,7 @@ use crate::charset::Charset;
 use crate::error::{Error, Result};
 use crate::fit::{fit_rings, Rough};
 use crate::generic::generic_mesh;
-use crate::geometry::{filled_area, union};
+use crate::geometry::{filled_area, perimeter, union};
 use crate::input::{Font, FontFile, Glyph};
 use crate::mesh::{compatible_triangulations, linked, stroke_rings, Mesh, MeshReport};
 use crate::outline::Outline;
@@ -114,11 +114,57 @@ pub const MIN_STROKE_IOU: f64 = 0.75;
 pub const MAX_DETOUR: f64 = 50.0;
 
 /// A generic morph whose contours were matched by cutting a shape of one glyph among several
-/// of the other's ([`crate::generic`]) is not used where its area half-way differs from the
-/// mean of its ends' by more than this share. Of the 41 GB2312 symbols of the two benchmark
-/// pairs so cut, the four whose middle frames blot (プ in both pairs, SungtiL → FandolHei's ふ
-/// and ㄢ) change by 21–31 %, the other 37 by −7 to +19 %.
+/// of the other's, or by opening a hole ([`crate::generic`]), is not used where its area
+/// half-way differs from the mean of its ends' by more than this share. Of the 41 GB2312
+/// symbols of the two benchmark pairs so cut, the four whose middle frames blot (プ in both
+/// pairs, SungtiL → FandolHei's ふ and ㄢ) change by 21–31 %, the other 37 by −7 to +19 %.
 const MAX_CUT_SWELL: f64 = 0.2;
+
+/// A generic morph that opened a hole into its outline (a counter one font closes and the
+/// other leaves open, [`crate::generic::Matching::opened`]) is not used where the outline of
+/// its union half-way is shorter than this share of its ends' mean: the opened contour's
+/// points then do not correspond with the other glyph's, and its counters fill as its strokes
+/// merge. Of the 31 GB2312 symbols of the two benchmark pairs so opened that keep their area,
+/// the 15 under 0.9 (0.69–0.85) blot half-way (KaitiM → WenQuanYi's β, ω, φ, ￠, ￡, ゃ, や,
+/// れ; SungtiL → FandolHei's δ, ρ, ω, ね, ゃ, や, れ); of the 16 above (0.91–1.23) none does,
+/// though five fray at their edges (ゅ and ゆ in both pairs, KaitiM → WenQuanYi's ㄢ).
+const MIN_OPENED_OUTLINE: f64 = 0.9;
+
+/// Why a generic morph whose contours were matched by cutting or opening shapes
+/// ([`crate::generic::Matching`]) is not to be used, if it is not: its area half-way swells or
+/// shrinks by more than [`MAX_CUT_SWELL`], or, with a hole opened, the outline half-way is
+/// shorter than [`MIN_OPENED_OUTLINE`] of its ends'.
+fn reshaped_refusal(
+    mesh: &Mesh,
+    arap: &Interpolator,
+    matching: crate::generic::Matching,
+) -> Option<String> {
+    let mid = arap.at(0.5);
+    let area = |points: &[Point]| filled_area(&mesh.polygons(points));
+    let swell = area(&mid) / (0.5 * (area(&mesh.source) + area(&mesh.target)));
+    if (swell - 1.0).abs() > MAX_CUT_SWELL {
+        return Some(format!(
+            "the shapes matched to them change area by {:.0} % half-way",
+            (swell - 1.0) * 100.0
+        ));
+    }
+    if matching.opened > 0 {
+        let outline = |points: &[Point]| -> f64 {
+            union(&mesh.polygons(points))
+                .iter()
+                .map(|r| perimeter(r))
+                .sum()
+        };
+        let shorter = outline(&mid) / (0.5 * (outline(&mesh.source) + outline(&mesh.target)));
+        if shorter < MIN_OPENED_OUTLINE {
+            return Some(format!(
+                "with the counter opened, the outline half-way is {:.0} % shorter than at the ends (the strokes merge)",
+                (1.0 - shorter) * 100.0
+            ));
+        }
+    }
+    None
+}
 
 /// The intermediate t at which every mesh is checked for inverted triangles.
 pub const FOLD_CHECK: [f64; 9] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9];
@@ -654,9 +700,9 @@ impl<'a> Morph<'a> {
         let clock = Instant::now();
         let result = generic_mesh(os.contours(), ot.contours())
             .map_err(|e| e.to_string())
-            .and_then(|(mesh, cut)| {
+            .and_then(|(mesh, matching)| {
                 Interpolator::new(&mesh.source, &mesh.target, &mesh.tris)
-                    .map(|arap| (mesh, arap, cut))
+                    .map(|arap| (mesh, arap, matching))
                     .map_err(|e| format!("generic mesh: {e}"))
             });
         seconds[2] += clock.elapsed().as_secs_f64();
@@ -665,7 +711,7 @@ impl<'a> Morph<'a> {
             None => e,
         };
         match result {
-            Ok((mut mesh, mut arap, cut)) => {
+            Ok((mut mesh, mut arap, matching)) => {
                 let clock = Instant::now();
                 let mut check = check_path(&mesh, &arap);
                 if check.detour > MAX_DETOUR {
@@ -690,24 +736,26 @@ impl<'a> Morph<'a> {
                     report.detour = check.detour;
                     return Err(reason(check.swing("contour")));
                 }
-                if cut > 0 {
-                    // A shape cut to stand for several is matched by area, not by points known
-                    // to correspond: where they do not, the half-way contours swell (or shrink)
-                    // as they swing, and the glyph is not morphed so.
-                    let area = |points: &[Point]| filled_area(&mesh.polygons(points));
-                    let ends = 0.5 * (area(&mesh.source) + area(&mesh.target));
-                    let swell = area(&arap.at(0.5)) / ends;
-                    if (swell - 1.0).abs() > MAX_CUT_SWELL {
+                if matching.reshaped() {
+                    if let Some(why) = reshaped_refusal(&mesh, &arap, matching) {
                         return Err(reason(format!(
-                            "the glyphs have {} and {} contours, and the shapes cut to match them change area by {:.0} % half-way",
+                            "the glyphs have {} and {} contours, and {why}",
                             os.contours().len(),
                             ot.contours().len(),
-                            (swell - 1.0) * 100.0
                         )));
                     }
-                    report.warnings.push(format!(
-                        "the fonts draw it with different contours: {cut} shape(s) of one cut into pieces, one for each shape of the other it stands for"
-                    ));
+                    if matching.cut > 0 {
+                        report.warnings.push(format!(
+                            "the fonts draw it with different contours: {} shape(s) of one cut into pieces, one for each shape of the other it stands for",
+                            matching.cut
+                        ));
+                    }
+                    if matching.opened > 0 {
+                        report.warnings.push(format!(
+                            "one font closes a counter the other leaves open: {} hole(s) opened into the outline, to close as the morph runs",
+                            matching.opened
+                        ));
+                    }
                 }
                 report.folds_at = check.folds_at;
                 report.detour = check.detour;

@@ -7,7 +7,7 @@
 //! centroids, and ends at the centroid of terminals. Short branches from a terminal to a junction
 //! (spurs made by the outline's corners) are pruned when shorter than the stroke width there.
 
-use crate::geometry::Polygon;
+use crate::geometry::{split_edges, Polygon};
 use crate::outline::Outline;
 use crate::triangulate::{on_grid, triangulate_rings_rounded};
 use kurbo::{Point, Vec2};
@@ -83,19 +83,6 @@ fn part_touching(rings: &mut [Polygon]) {
         }
         seen.extend(ring.iter().map(|&p| cell(p)));
     }
-}
-
-/// The ring with every edge longer than `step` split evenly into pieces no longer: the same
-/// boundary, point for point, with the spacing the triangulation needs on straight runs.
-fn split_edges(ring: &[Point], step: f64) -> Polygon {
-    let n = ring.len();
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        let (a, b) = (ring[i], ring[(i + 1) % n]);
-        let pieces = ((b - a).hypot() / step).ceil().max(1.0) as usize;
-        out.extend((0..pieces).map(|k| a.lerp(b, k as f64 / pieces as f64)));
-    }
-    out
 }
 
 fn skeleton_of(rings: Vec<Polygon>) -> Option<Skeleton> {

@@ -4,12 +4,14 @@
 
 mod common;
 use common::*;
+use kurbo::Affine;
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 use zimorph::charset::{Charset, Class};
 use zimorph::compare::compare_fonts;
 use zimorph::input::{Font, FontFile, FontSpec};
 use zimorph::morph::{morph_fonts, Accuracy, Method, MorphOptions, FIT_ACCURACY, MIN_STROKE_IOU};
+use zimorph::outline::Outline;
 use zimorph::output::point_count;
 
 fn options(charset: Charset) -> MorphOptions {
@@ -497,14 +499,26 @@ fn the_default_fit_spends_the_inputs_points() {
     assert!(finer > 0, "no glyph was fitted more closely");
 }
 
-/// Symbols one font draws joined and the other apart (the fonts-test fonts' ア and ァ: one
-/// contour in AR PL KaitiM GB and AR PL SungtiL GB, two in WenQuanYi Micro Hei and FandolHei,
-/// and ± the other way round in SungtiL → FandolHei) are morphed, not copied from an end: by
-/// the generic method with the joined shape cut among the parts, which the report says; their
-/// t = 0 and t = 1 are the two fonts' glyphs.
+/// Symbols whose contours differ between the fonts are morphed, not copied from an end, by the
+/// generic method, and the report says how they were matched; their t = 0 and t = 1 are the
+/// two fonts' glyphs:
+/// - drawn joined in one font and apart in the other (the fonts-test fonts' ア and ァ: one
+///   contour in AR PL KaitiM GB and AR PL SungtiL GB, two in WenQuanYi Micro Hei and
+///   FandolHei, and ± the other way round in SungtiL → FandolHei): the joined shape is cut
+///   among the parts;
+/// - a counter one font closes and the other leaves open (δ and σ, a stroke's end left short
+///   of the bowl in KaitiM and SungtiL, a closed bowl in WenQuanYi and FandolHei): the hole is
+///   opened into the outline.
 #[test]
-fn glyphs_drawn_joined_in_one_font_and_apart_in_the_other_are_morphed() {
-    for (a, b, chars) in [(KAI, HEI, "アァ"), (SONG, FANDOL, "アァ±")] {
+fn glyphs_whose_contours_differ_between_the_fonts_are_morphed() {
+    let cut = "different contours";
+    let opened = "closes a counter";
+    for (a, b, chars, how) in [
+        (KAI, HEI, "アァ", cut),
+        (SONG, FANDOL, "アァ±", cut),
+        (KAI, HEI, "δσ", opened),
+        (SONG, FANDOL, "σ", opened),
+    ] {
         let (fa, fb) = (open_font(a), open_font(b));
         let (source, target) = (Font::parse(&fa).unwrap(), Font::parse(&fb).unwrap());
         let charset = Charset::from_chars(chars.chars());
@@ -512,7 +526,7 @@ fn glyphs_drawn_joined_in_one_font_and_apart_in_the_other_are_morphed() {
         for g in &out.report.per_glyph {
             assert_eq!(g.method, Method::Generic, "{a} {}: {:?}", g.ch, g.reason);
             assert!(
-                g.warnings.iter().any(|w| w.contains("different contours")),
+                g.warnings.iter().any(|w| w.contains(how)),
                 "{a} {}: {:?}",
                 g.ch,
                 g.warnings
@@ -520,10 +534,19 @@ fn glyphs_drawn_joined_in_one_font_and_apart_in_the_other_are_morphed() {
         }
         for (k, input) in [(0, &source), (1, &target)] {
             let file = parse_bytes(out.fonts[k].clone());
-            let c = compare_fonts(input, &Font::parse(&file).unwrap(), &charset);
+            let written = Font::parse(&file).unwrap();
+            let c = compare_fonts(input, &written, &charset);
             assert_eq!(c.glyphs.len(), chars.chars().count());
             for g in &c.glyphs {
                 assert!(g.iou >= 0.98, "{a} t={k} {}: IoU {}", g.ch, g.iou);
+            }
+            // The same contours as the font's own: cut pieces rejoined, opened holes closed.
+            for ch in chars.chars() {
+                let contours = |f: &Font| {
+                    let path = f.glyph_for_char(ch).unwrap().unwrap().path;
+                    Outline::from_path(&path, Affine::IDENTITY).contours().len()
+                };
+                assert_eq!(contours(&written), contours(input), "{a} t={k} {ch}");
             }
         }
     }
