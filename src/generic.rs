@@ -21,7 +21,8 @@
 
 use crate::disjoint::DisjointSets;
 use crate::geometry::{
-    bbox, corners, intersection_area, perimeter, resample_open_n, signed_area, split_edges, Polygon,
+    bbox, corners, intersection_area, net_area, perimeter, resample_open_n, signed_area,
+    split_edges, Polygon,
 };
 use crate::mesh::Mesh;
 use crate::simple::segment_meets_ring;
@@ -36,6 +37,15 @@ const MAX_POINTS: usize = 800;
 /// A vertex turning by more than this is a corner and is kept as a sample.
 const CORNER_DEG: f64 = 30.0;
 
+/// A shape cut among several parts ([`cut_among`]) is not used where a piece's area is more
+/// than this many times its part's, or less than its inverse (the two glyphs' ink ratio
+/// allowed for): the part was matched to the wrong shape, and it swells or shrinks to a speck
+/// as it morphs. Of the 50 GB2312 symbols of the two benchmark pairs so cut, the five beyond
+/// (KaitiM → WenQuanYi's ㈢, a piece 100 × too small; SungtiL → FandolHei's ⒔ and ⒗, whose
+/// period becomes a speck, 8.6 ×; ズ and ブ, whose dakuten dot takes a sixth of the body,
+/// 1 / 6.3) blot or fray half-way; the others lie within 0.36–3.02.
+const MAX_PIECE_IMBALANCE: f64 = 4.0;
+
 /// Why two glyphs have no generic morph.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum GenericError {
@@ -45,6 +55,8 @@ pub enum GenericError {
     Orientation,
     #[error("one of the glyphs is empty")]
     Empty,
+    #[error("the glyphs have {0} and {1} contours, and a shape cut to match them gives a piece over {MAX_PIECE_IMBALANCE} times larger or smaller than the part it stands for")]
+    Unbalanced(usize, usize),
 }
 
 /// What the matching of two glyphs' contours had to change where they do not pair one to one
@@ -136,7 +148,10 @@ fn shapes(rings: &[Polygon]) -> Option<Vec<Shape>> {
 /// Pairs the glyphs shape by shape ([`shapes`]) where their contours do not pair one to one.
 ///
 /// Each shape of either glyph is linked to the shape of the other that its outer contour
-/// overlaps most (or, overlapping none, the nearest by centroid and size). Linked shapes form
+/// overlaps most (or, overlapping none, the nearest by centroid and size), the target glyph
+/// laid over the source box on box: the fonts place and size their glyphs differently, and a
+/// dakuten's dots, small and off to one side, overlapped the other font's body more than its
+/// own dakuten (KaitiM → WenQuanYi's ぢ, ぶ, ぼ, ダ, ヂ, SungtiL → FandolHei's ぼ matched so). Linked shapes form
 /// groups; a group of several shapes on both sides is split into stars by the links of the
 /// side with more. Each star is one shape on one side and one or more on the other:
 /// - one and one: outer contour with outer contour, holes with holes ([`match_contours`]);
@@ -168,13 +183,19 @@ fn match_shapes(
     if sa.is_empty() || sb.is_empty() {
         return Err(no_matching());
     }
-    // Overlap (larger first), then cost (smaller first), of every pair of shapes.
+    // Overlap (larger first), then cost (smaller first), of every pair of shapes, the target
+    // laid over the source box on box.
+    let placed = laid_over(
+        target,
+        bbox(source.iter().flatten()),
+        bbox(target.iter().flatten()),
+    );
     let scores: Vec<Vec<(f64, f64)>> = sa
         .iter()
         .map(|x| {
             sb.iter()
                 .map(|y| {
-                    let (a, b) = (&source[x.outer], &target[y.outer]);
+                    let (a, b) = (&source[x.outer], &placed[y.outer]);
                     let overlap =
                         intersection_area(std::slice::from_ref(a), std::slice::from_ref(b));
                     (overlap, contour_cost(a, b))
@@ -260,6 +281,21 @@ fn match_shapes(
             matching.cut += 1;
             cut_among(&centre, &parts).ok_or_else(no_matching)?
         };
+        if parts.len() > 1 {
+            // A piece much larger or smaller than its part (the weight of the two fonts
+            // allowed for) is a part matched to the wrong shape.
+            let scale = if centre_is_source {
+                net_area(target) / net_area(source)
+            } else {
+                net_area(source) / net_area(target)
+            };
+            for (piece, part) in pieces.iter().zip(&parts) {
+                let ratio = net_area(part) / net_area(piece) / scale;
+                if !(1.0 / MAX_PIECE_IMBALANCE..=MAX_PIECE_IMBALANCE).contains(&ratio) {
+                    return Err(GenericError::Unbalanced(source.len(), target.len()));
+                }
+            }
+        }
         // Each part with its piece: outer contour with outer contour, holes with holes, a
         // hole one has and the other lacks opened into its outer contour first.
         for (mut piece, mut part) in pieces.into_iter().zip(parts) {
@@ -413,16 +449,7 @@ fn open_holes(shape: &mut Vec<Polygon>, other: &[Polygon]) -> Option<usize> {
     let mut opened = 0;
     // `other` laid over the shape, box on box: the two fonts place and size a glyph
     // differently, and the opening is sought where `other`'s counter opens.
-    let (a, b) = (bbox(&shape[0]), bbox(&other[0]));
-    let (sx, sy) = ((a.2 - a.0) / (b.2 - b.0), (a.3 - a.1) / (b.3 - b.1));
-    let placed: Vec<Polygon> = other
-        .iter()
-        .map(|r| {
-            r.iter()
-                .map(|p| Point::new(a.0 + (p.x - b.0) * sx, a.1 + (p.y - b.1) * sy))
-                .collect()
-        })
-        .collect();
+    let placed = laid_over(other, bbox(&shape[0]), bbox(&other[0]));
     while shape.len() > other.len() {
         let overlap = |h: &Polygon| {
             other[1..]
@@ -514,6 +541,24 @@ fn opening(
     ring.extend((0..=n).map(|k| outer[(i + k) % n]));
     ring.extend((0..=m).map(|k| hole[(j + k) % m]));
     Some(ring)
+}
+
+/// `rings` mapped so that the box `from` falls on the box `onto` (each `(x0, y0, x1, y1)`).
+fn laid_over(
+    rings: &[Polygon],
+    onto: (f64, f64, f64, f64),
+    from: (f64, f64, f64, f64),
+) -> Vec<Polygon> {
+    let (a, b) = (onto, from);
+    let (sx, sy) = ((a.2 - a.0) / (b.2 - b.0), (a.3 - a.1) / (b.3 - b.1));
+    rings
+        .iter()
+        .map(|r| {
+            r.iter()
+                .map(|p| Point::new(a.0 + (p.x - b.0) * sx, a.1 + (p.y - b.1) * sy))
+                .collect()
+        })
+        .collect()
 }
 
 /// How unlike two contours are: the distance of their centroids plus the difference of the
@@ -700,6 +745,21 @@ mod tests {
         let pieces = cut_among(&bar, &parts).unwrap();
         let x = |p: &[Polygon]| centroid(&p[0]).x;
         assert!(x(&pieces[0]) < 100.0 && x(&pieces[1]) > 100.0, "{pieces:?}");
+    }
+
+    /// A bar against a part three quarters its length and a speck by its far end: the
+    /// speck's piece of the bar (the end nearest it) is many times the speck, so the speck
+    /// stands for the wrong shape and there is no matching; two halves are matched.
+    #[test]
+    fn a_part_far_smaller_than_its_piece_is_refused() {
+        let bar = vec![rect(0.0, 0.0, 200.0, 40.0)];
+        let speck = vec![rect(0.0, 0.0, 150.0, 40.0), rect(194.0, 17.0, 200.0, 23.0)];
+        assert_eq!(
+            generic_mesh(&bar, &speck),
+            Err(GenericError::Unbalanced(1, 2))
+        );
+        let halves = vec![rect(0.0, 0.0, 95.0, 40.0), rect(105.0, 0.0, 200.0, 40.0)];
+        assert!(generic_mesh(&bar, &halves).is_ok());
     }
 
     /// A ring (a square with a hole) against a C (the same square, its counter open through a

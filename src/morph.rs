@@ -124,10 +124,10 @@ const MAX_CUT_SWELL: f64 = 0.2;
 /// other leaves open, [`crate::generic::Matching::opened`]) is not used where the outline of
 /// its union half-way is shorter than this share of its ends' mean: the opened contour's
 /// points then do not correspond with the other glyph's, and its counters fill as its strokes
-/// merge. Of the 31 GB2312 symbols of the two benchmark pairs so opened that keep their area,
+/// merge. Of the 32 GB2312 symbols of the two benchmark pairs so opened that keep their area,
 /// the 15 under 0.9 (0.69–0.85) blot half-way (KaitiM → WenQuanYi's β, ω, φ, ￠, ￡, ゃ, や,
-/// れ; SungtiL → FandolHei's δ, ρ, ω, ね, ゃ, や, れ); of the 16 above (0.91–1.23) none does,
-/// though five fray at their edges (ゅ and ゆ in both pairs, KaitiM → WenQuanYi's ㄢ).
+/// れ; SungtiL → FandolHei's δ, ρ, ω, ね, ゃ, や, れ); of the 17 above none does, though five
+/// fray at their edges (ゅ and ゆ in both pairs, KaitiM → WenQuanYi's ㄢ).
 const MIN_OPENED_OUTLINE: f64 = 0.9;
 
 /// Why a generic morph whose contours were matched by cutting or opening shapes
