@@ -2,10 +2,10 @@
 //! not be cut into strokes in one of the fonts).
 //!
 //! The two glyphs' contours (simple, outer counter-clockwise, holes clockwise) are matched one
-//! to one: same orientation, nearest by centroid and size. Each matched pair is resampled to the
-//! same number of points — every corner kept as a sample, the rest spread by arc length between
-//! corners — and the target ring is turned to the cyclic start that fits the source best. Each
-//! pair is then triangulated compatibly ([`crate::mesh`]) and interpolated like a stroke.
+//! to one: same orientation, nearest by centroid and size. Each matched pair is sampled at the
+//! same number of corresponding points along an alignment of the two ([`crate::correspond`]:
+//! every corner of either kept, the rest spread so that like parts meet), then triangulated
+//! compatibly ([`crate::mesh`]) and interpolated like a stroke.
 //!
 //! Where the contours do not pair one to one (one font joins what the other draws apart: a
 //! kana's strokes, a circled number's parts), the glyphs are matched shape by shape instead (an
@@ -99,8 +99,13 @@ pub fn generic_mesh(
         ),
         None => match_shapes(source, target)?,
     };
+    // A ring that meets another of its glyph's (cut pieces, meeting along their cut) is sampled
+    // by arc length between its corners, as its neighbour is, so that the pieces rejoin at the
+    // ends; the others along their alignment with their partner ([`crate::correspond`]).
+    let meets_a = meets_another(pairs.iter().map(|p| &p.0));
+    let meets_b = meets_another(pairs.iter().map(|p| &p.1));
     let mut mesh = Mesh::default();
-    for (a, b) in &pairs {
+    for (k, (a, b)) in pairs.iter().enumerate() {
         let len = perimeter(a).max(perimeter(b));
         let corners = corners(a, CORNER_DEG)
             .len()
@@ -108,11 +113,52 @@ pub fn generic_mesh(
         let n = ((len / STEP).round() as usize)
             .max(corners * 2)
             .clamp(MIN_POINTS, MAX_POINTS);
-        let ra = resample_keeping_corners(a, n);
-        let rb = best_cyclic_start(&ra, resample_keeping_corners(b, n));
+        let (ra, rb) = if meets_a[k] || meets_b[k] {
+            let ra = resample_keeping_corners(a, n);
+            let rb = best_cyclic_start(&ra, resample_keeping_corners(b, n));
+            (ra, rb)
+        } else {
+            crate::correspond::correspond(a, b, n, CORNER_DEG)
+        };
         mesh.push_ring(&ra, &rb, None);
     }
     Ok((mesh, matching))
+}
+
+/// Vertices of two rings this close are taken for one (template units): a shape's cut pieces
+/// meet at points that their making has moved by up to about 1e-6.
+const SHARED_WITHIN: f64 = 1e-3;
+
+/// For each ring, whether one of its vertices is also a vertex (to within [`SHARED_WITHIN`]) of
+/// another of `rings`.
+fn meets_another<'a>(rings: impl Iterator<Item = &'a Polygon> + Clone) -> Vec<bool> {
+    let cell = |p: &Point| {
+        (
+            (p.x / SHARED_WITHIN).floor() as i64,
+            (p.y / SHARED_WITHIN).floor() as i64,
+        )
+    };
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<(usize, Point)>> = Default::default();
+    for (r, ring) in rings.clone().enumerate() {
+        for p in ring {
+            grid.entry(cell(p)).or_default().push((r, *p));
+        }
+    }
+    let shared = |r: usize, p: &Point| {
+        let (cx, cy) = cell(p);
+        (cx - 1..=cx + 1).any(|x| {
+            (cy - 1..=cy + 1).any(|y| {
+                grid.get(&(x, y)).is_some_and(|v| {
+                    v.iter()
+                        .any(|(o, q)| *o != r && (*q - *p).hypot() <= SHARED_WITHIN)
+                })
+            })
+        })
+    };
+    rings
+        .enumerate()
+        .map(|(r, ring)| ring.iter().any(|p| shared(r, p)))
+        .collect()
 }
 
 /// An outer contour (counter-clockwise) and the holes (clockwise) that lie inside it, as
@@ -627,25 +673,8 @@ fn resample_keeping_corners(ring: &[Point], n: usize) -> Vec<Point> {
         .iter()
         .map(|r| r.windows(2).map(|w| (w[1] - w[0]).hypot()).sum())
         .collect();
-    let total: f64 = lengths.iter().sum::<f64>().max(1e-12);
     // Interior samples per run (largest remainder, so they add up to n − k exactly).
-    let spare = n - k;
-    let share: Vec<f64> = lengths.iter().map(|l| l / total * spare as f64).collect();
-    let mut counts: Vec<usize> = share.iter().map(|s| s.floor() as usize).collect();
-    let mut order: Vec<usize> = (0..k).collect();
-    order.sort_by(|&a, &b| {
-        (share[b] - share[b].floor())
-            .total_cmp(&(share[a] - share[a].floor()))
-            .then(a.cmp(&b))
-    });
-    let mut left = spare - counts.iter().sum::<usize>();
-    for &r in order.iter().cycle() {
-        if left == 0 {
-            break;
-        }
-        counts[r] += 1;
-        left -= 1;
-    }
+    let counts = crate::correspond::largest_remainder(&lengths, n - k);
     let mut out = Vec::with_capacity(n);
     for (run, &c) in runs.iter().zip(&counts) {
         // The run's first point (a corner) and c more spread evenly, its end left to the next.

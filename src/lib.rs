@@ -22,6 +22,7 @@ pub mod buckets;
 pub mod charset;
 pub mod compare;
 pub mod convert;
+pub mod correspond;
 pub mod cpd;
 pub mod decompose;
 pub mod disjoint;

@@ -127,18 +127,34 @@ const MAX_CUT_SWELL: f64 = 0.2;
 /// merge. Of the 32 GB2312 symbols of the two benchmark pairs so opened that keep their area,
 /// the 15 under 0.9 (0.69–0.85) blot half-way (KaitiM → WenQuanYi's β, ω, φ, ￠, ￡, ゃ, や,
 /// れ; SungtiL → FandolHei's δ, ρ, ω, ね, ゃ, や, れ); of the 17 above none does, though five
-/// fray at their edges (ゅ and ゆ in both pairs, KaitiM → WenQuanYi's ㄢ).
+/// fray at their edges (ゅ and ゆ in both pairs, KaitiM → WenQuanYi's ㄢ). Those figures are
+/// for contours sampled by arc length; sampled along their alignment ([`crate::correspond`]),
+/// KaitiM → WenQuanYi's ゃ, や, れ, β, ω and SungtiL → FandolHei's ね, や, れ, ω keep their
+/// outline above 0.9 and morph without blotting, and ゅ and ゆ fray less.
 const MIN_OPENED_OUTLINE: f64 = 0.9;
 
 /// Why a generic morph whose contours were matched by cutting or opening shapes
-/// ([`crate::generic::Matching`]) is not to be used, if it is not: its area half-way swells or
-/// shrinks by more than [`MAX_CUT_SWELL`], or, with a hole opened, the outline half-way is
-/// shorter than [`MIN_OPENED_OUTLINE`] of its ends'.
+/// ([`crate::generic::Matching`]) is not to be used, if it is not: with a hole opened, some of
+/// its contours (`straight` of them) swung on their as-rigid-as-possible path and were set to
+/// move on straight lines; its area half-way swells or shrinks by more than [`MAX_CUT_SWELL`];
+/// or, with a hole opened, the outline half-way is shorter than [`MIN_OPENED_OUTLINE`] of its
+/// ends'.
+///
+/// An opened contour that swings has points that do not correspond with the other glyph's
+/// (matched along the wrong parts), and moved on straight lines it frays half-way: KaitiM →
+/// WenQuanYi's ￠ and ￡ and SungtiL → FandolHei's ￥, which [`crate::correspond`]'s alignment
+/// brings within the other limits, fray so (2026-12-25).
 fn reshaped_refusal(
     mesh: &Mesh,
     arap: &Interpolator,
     matching: crate::generic::Matching,
+    straight: usize,
 ) -> Option<String> {
+    if straight > 0 && matching.opened > 0 {
+        return Some(format!(
+            "the shapes matched to them do not correspond: {straight} contour(s) swing on their as-rigid-as-possible path"
+        ));
+    }
     let mid = arap.at(0.5);
     let area = |points: &[Point]| filled_area(&mesh.polygons(points));
     let swell = area(&mid) / (0.5 * (area(&mesh.source) + area(&mesh.target)));
@@ -713,6 +729,8 @@ impl<'a> Morph<'a> {
         match result {
             Ok((mut mesh, mut arap, matching)) => {
                 let clock = Instant::now();
+                // What the report says of this morph, dropped if it is refused.
+                let warned = report.warnings.len();
                 let mut check = check_path(&mesh, &arap);
                 if check.detour > MAX_DETOUR {
                     if let Some((m, a, c, k)) = straighten(mesh.clone(), None) {
@@ -733,11 +751,14 @@ impl<'a> Morph<'a> {
                 seconds[3] += clock.elapsed().as_secs_f64();
                 if check.detour > MAX_DETOUR {
                     report.straight = 0;
+                    report.warnings.truncate(warned);
                     report.detour = check.detour;
                     return Err(reason(check.swing("contour")));
                 }
                 if matching.reshaped() {
-                    if let Some(why) = reshaped_refusal(&mesh, &arap, matching) {
+                    if let Some(why) = reshaped_refusal(&mesh, &arap, matching, report.straight) {
+                        report.straight = 0;
+                        report.warnings.truncate(warned);
                         return Err(reason(format!(
                             "the glyphs have {} and {} contours, and {why}",
                             os.contours().len(),
