@@ -11,7 +11,7 @@
 //! font leaves and the other closes) is shared out over the other's nearest stretch instead of
 //! being squeezed into a point. Every corner of either ring is one of the points, exactly.
 
-use crate::geometry::{bbox, corners};
+use crate::geometry::{bbox, box_onto, box_scales, corners};
 use kurbo::{Point, Vec2};
 
 /// Spacing of the dense samples the alignment is found on (template units).
@@ -42,16 +42,8 @@ pub fn correspond(a: &[Point], b: &[Point], n: usize, corner_deg: f64) -> (Vec<P
     }
     // B laid over A's box, for comparing places.
     let (ba, bb) = (bbox(a), bbox(b));
-    let scale = |lo_a: f64, hi_a: f64, lo_b: f64, hi_b: f64| {
-        let (sa, sb) = (hi_a - lo_a, hi_b - lo_b);
-        if sb > 1e-9 && sa > 1e-9 {
-            sa / sb
-        } else {
-            1.0
-        }
-    };
-    let (sx, sy) = (scale(ba.0, ba.2, bb.0, bb.2), scale(ba.1, ba.3, bb.1, bb.3));
-    let lay = |p: Point| Point::new(ba.0 + (p.x - bb.0) * sx, ba.1 + (p.y - bb.1) * sy);
+    let lay = box_onto(bb, ba);
+    let (sx, sy) = box_scales(bb, ba);
     let na = ((ra.length / DENSE_STEP).round() as usize).clamp(8, MAX_DENSE);
     let nb = ((rb.length * sx.max(sy) / DENSE_STEP).round() as usize).clamp(8, MAX_DENSE);
     let da = ra.dense(na, 0.0, &|p| p);
@@ -155,6 +147,10 @@ struct Ring<'a> {
     pts: &'a [Point],
     s: Vec<f64>,
     length: f64,
+    /// Its cuts: pairs of edges (e, f), e < f, that run between the same two vertices in
+    /// opposite directions (edge k runs from vertex k to k + 1), as [`crate::generic`] opens a
+    /// hole into its outer contour with.
+    cuts: Vec<(usize, usize)>,
 }
 
 impl<'a> Ring<'a> {
@@ -166,7 +162,22 @@ impl<'a> Ring<'a> {
             s.push(s[k] + (pts[(k + 1) % n] - pts[k]).hypot());
         }
         let length = s[n];
-        Ring { pts, s, length }
+        let key = |p: Point| (p.x.to_bits(), p.y.to_bits());
+        let mut by_ends = std::collections::HashMap::new();
+        let mut cuts = Vec::new();
+        for e in 0..n {
+            let (p, q) = (key(pts[e]), key(pts[(e + 1) % n]));
+            if let Some(&f) = by_ends.get(&(q, p)) {
+                cuts.push((f, e));
+            }
+            by_ends.entry((p, q)).or_insert(e);
+        }
+        Ring {
+            pts,
+            s,
+            length,
+            cuts,
+        }
     }
 
     /// The point at arc length `t` (taken round the ring).
@@ -186,34 +197,16 @@ impl<'a> Ring<'a> {
         self.pts[k].lerp(self.pts[(k + 1) % n], f)
     }
 
-    /// Its corners (turning by more than `deg`), and the ends of its cuts ([`Ring::cuts`]).
+    /// Its corners (turning by more than `deg`), and the ends of its cuts ([`Ring::cuts`](Ring)).
     fn corners(&self, deg: f64) -> Vec<usize> {
         let m = self.pts.len();
         let mut c = corners(self.pts, deg);
-        for (e, f) in self.cuts() {
+        for &(e, f) in &self.cuts {
             c.extend([e, (e + 1) % m, f, (f + 1) % m]);
         }
         c.sort_unstable();
         c.dedup();
         c
-    }
-
-    /// Its cuts: pairs of edges (e, f), e < f, that run between the same two vertices in
-    /// opposite directions (edge k runs from vertex k to k + 1), as [`crate::generic`] opens a
-    /// hole into its outer contour with.
-    fn cuts(&self) -> Vec<(usize, usize)> {
-        let m = self.pts.len();
-        let key = |p: Point| (p.x.to_bits(), p.y.to_bits());
-        let mut by_ends = std::collections::HashMap::new();
-        let mut cuts = Vec::new();
-        for e in 0..m {
-            let (p, q) = (key(self.pts[e]), key(self.pts[(e + 1) % m]));
-            if let Some(&f) = by_ends.get(&(q, p)) {
-                cuts.push((f, e));
-            }
-            by_ends.entry((p, q)).or_insert(e);
-        }
-        cuts
     }
 
     /// The points at arc lengths `arcs` (in ring order), with each cut's two sides given the
@@ -239,8 +232,7 @@ impl<'a> Ring<'a> {
             ks.sort_by(|&i, &j| from(arcs[i], self.s[e]).total_cmp(&from(arcs[j], self.s[e])));
             ks
         };
-        let cuts = self.cuts();
-        for &(e, f) in &cuts {
+        for &(e, f) in &self.cuts {
             let (side_e, side_f) = (inside(&arcs, e), inside(&arcs, f));
             // The side with more points gives its extra ones to the ring past its far end.
             let (long, keep, edge) = match side_e.len().cmp(&side_f.len()) {
@@ -271,7 +263,7 @@ impl<'a> Ring<'a> {
             }
         }
         let mut pts: Vec<Point> = arcs.iter().map(|&x| self.point(x)).collect();
-        for &(e, f) in &cuts {
+        for &(e, f) in &self.cuts {
             let (side_e, side_f) = (inside(&arcs, e), inside(&arcs, f));
             let k = side_e.len().min(side_f.len());
             let (p, q) = (self.pts[e], self.pts[(e + 1) % m]);
@@ -325,11 +317,18 @@ fn best_start(a: &[(Point, Vec2)], b: &Ring, nb: usize, lay: &dyn Fn(Point) -> P
     let m = na.min(nb).min(200);
     let pa: Vec<Point> = (0..m).map(|k| a[k * na / m].0).collect();
     let pb: Vec<Point> = b.even(m, 0.0).into_iter().map(lay).collect();
+    b.length * cyclic_shift(&pa, &pb) as f64 / m as f64
+}
+
+/// The cyclic shift k that puts `b[(i + k) % n]` nearest to `a[i]`, summed over i (squared
+/// distances; the first of equal ones).
+pub(crate) fn cyclic_shift(a: &[Point], b: &[Point]) -> usize {
+    let n = a.len();
     let mut best = (f64::INFINITY, 0);
-    for shift in 0..m {
+    for shift in 0..n {
         let mut cost = 0.0;
-        for k in 0..m {
-            cost += (pa[k] - pb[(k + shift) % m]).hypot2();
+        for k in 0..n {
+            cost += (a[k] - b[(k + shift) % n]).hypot2();
             if cost >= best.0 {
                 break;
             }
@@ -338,7 +337,7 @@ fn best_start(a: &[(Point, Vec2)], b: &Ring, nb: usize, lay: &dyn Fn(Point) -> P
             best = (cost, shift);
         }
     }
-    b.length * best.1 as f64 / m as f64
+    best.1
 }
 
 /// The warping path from (0, 0) to (na, nb) through pairs of `a`'s and `b`'s dense samples

@@ -21,7 +21,7 @@
 
 use crate::disjoint::DisjointSets;
 use crate::geometry::{
-    bbox, corners, intersection_area, net_area, perimeter, resample_open_n, signed_area,
+    bbox, box_onto, corners, intersection_area, net_area, perimeter, resample_open_n, signed_area,
     split_edges, Polygon,
 };
 use crate::mesh::Mesh;
@@ -589,21 +589,16 @@ fn opening(
     Some(ring)
 }
 
-/// `rings` mapped so that the box `from` falls on the box `onto` (each `(x0, y0, x1, y1)`).
+/// `rings` mapped so that the box `from` falls on the box `onto` ([`box_onto`]).
 fn laid_over(
     rings: &[Polygon],
     onto: (f64, f64, f64, f64),
     from: (f64, f64, f64, f64),
 ) -> Vec<Polygon> {
-    let (a, b) = (onto, from);
-    let (sx, sy) = ((a.2 - a.0) / (b.2 - b.0), (a.3 - a.1) / (b.3 - b.1));
+    let lay = box_onto(from, onto);
     rings
         .iter()
-        .map(|r| {
-            r.iter()
-                .map(|p| Point::new(a.0 + (p.x - b.0) * sx, a.1 + (p.y - b.1) * sy))
-                .collect()
-        })
+        .map(|r| r.iter().map(|&p| lay(p)).collect())
         .collect()
 }
 
@@ -687,21 +682,11 @@ fn resample_keeping_corners(ring: &[Point], n: usize) -> Vec<Point> {
 /// both centroids to the origin).
 fn best_cyclic_start(a: &[Point], b: Vec<Point>) -> Vec<Point> {
     let n = a.len();
-    let (ca, cb) = (centroid(a), centroid(&b));
-    let mut best = (f64::INFINITY, 0);
-    for k in 0..n {
-        let mut cost = 0.0;
-        for i in 0..n {
-            cost += ((a[i].to_vec2() - ca) - (b[(i + k) % n].to_vec2() - cb)).hypot2();
-            if cost >= best.0 {
-                break;
-            }
-        }
-        if cost < best.0 {
-            best = (cost, k);
-        }
-    }
-    let k = best.1;
+    let centred = |p: &[Point]| -> Vec<Point> {
+        let c = centroid(p);
+        p.iter().map(|q| (q.to_vec2() - c).to_point()).collect()
+    };
+    let k = crate::correspond::cyclic_shift(&centred(a), &centred(&b));
     (0..n).map(|i| b[(i + k) % n]).collect()
 }
 

@@ -184,6 +184,29 @@ pub fn split_edges(ring: &[Point], step: f64) -> Polygon {
     out
 }
 
+/// The scales, x and y, that lay the box `from` on the box `onto` (each `(x0, y0, x1, y1)`);
+/// 1 on an axis on which either box has no extent.
+pub fn box_scales(from: (f64, f64, f64, f64), onto: (f64, f64, f64, f64)) -> (f64, f64) {
+    let scale = |lo_a: f64, hi_a: f64, lo_b: f64, hi_b: f64| {
+        let (sa, sb) = (hi_a - lo_a, hi_b - lo_b);
+        if sb > 1e-9 && sa > 1e-9 {
+            sa / sb
+        } else {
+            1.0
+        }
+    };
+    let (a, b) = (onto, from);
+    (scale(a.0, a.2, b.0, b.2), scale(a.1, a.3, b.1, b.3))
+}
+
+/// The map that lays the box `from` on the box `onto`, each axis scaled apart
+/// ([`box_scales`]).
+pub fn box_onto(from: (f64, f64, f64, f64), onto: (f64, f64, f64, f64)) -> impl Fn(Point) -> Point {
+    let (sx, sy) = box_scales(from, onto);
+    let (a, b) = (onto, from);
+    move |p: Point| Point::new(a.0 + (p.x - b.0) * sx, a.1 + (p.y - b.1) * sy)
+}
+
 /// Indices of the vertices of a closed ring where the boundary turns by more than `deg`
 /// degrees (its corners).
 pub fn corners(ring: &[Point], deg: f64) -> Vec<usize> {
