@@ -92,6 +92,33 @@ fn summary(label: &str, v: &[(f64, char)]) -> String {
     )
 }
 
+/// How finely [`curve_ious`] flattens a glyph: far below the decomposition's
+/// [`crate::outline::FLATTEN_TOLERANCE`], so that the IoU is the strokes' against the glyph's
+/// curves themselves.
+const CURVE_TOLERANCE: f64 = 0.01;
+
+/// The reconstruction IoU of each glyph's strokes against its outline flattened to
+/// [`CURVE_TOLERANCE`] (template units). The decomposition measures its strokes against the
+/// outline flattened to [`crate::outline::FLATTEN_TOLERANCE`], whose chords cut inside every
+/// convex curve: on AR PL SungtiL GB's hanzi that outline and the finely flattened one agree
+/// only to IoU 0.9964 on average (AR PL KaitiM GB's brush curves 0.9944), so the figure it
+/// reports runs a little above the strokes' fidelity to the glyph itself.
+fn curve_ious(
+    font: &Font,
+    placement: &crate::placement::Placement,
+    strokes: &[(char, Vec<Polygon>)],
+) -> Vec<f64> {
+    use rayon::prelude::*;
+    strokes
+        .par_iter()
+        .filter_map(|(ch, strokes)| {
+            let mut path = font.glyph_for_char(*ch)?.ok()?.path;
+            path.apply_affine(placement.to_box);
+            Some(iou(strokes, &flatten(&path, CURVE_TOLERANCE)))
+        })
+        .collect()
+}
+
 /// Decomposition figures for one font over its GB2312 hanzi.
 pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<String> {
     use crate::compare::percentile;
@@ -127,9 +154,11 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         tries: crate::strokes::Tries,
         kinds: std::collections::BTreeSet<&'static str>,
         stroke_ious: Vec<f64>,
+        strokes: Vec<Polygon>,
     }
-    // Each glyph's figures are taken on the thread that decomposed it, and its strokes and
-    // skeleton dropped there: one pass over the whole font, holding only the figures.
+    // Each glyph's figures are taken on the thread that decomposed it, and its skeleton and
+    // labels dropped there: one pass over the whole font, holding the figures and the strokes
+    // (for the IoU against the glyph's curves, measured after the timed pass).
     let figures = crate::decompose::decompose_chars_with(
         &font,
         &placement,
@@ -157,14 +186,17 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
                 iterations: d.iterations,
                 tries: d.tries,
                 kinds: d.warnings.iter().map(|w| w.kind()).collect(),
+                strokes: d.strokes,
             });
             (r.ch, r.read_time, figures)
         },
     );
+    let mut kept_strokes = Vec::new();
     for (ch, read_time, f) in figures {
         stage[0] += read_time;
         match f {
             Ok(f) => {
+                kept_strokes.push((ch, f.strokes));
                 ious.push(f.iou);
                 worst.push((f.iou, ch));
                 for (k, t) in f.timings.iter().enumerate() {
@@ -189,6 +221,7 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         }
     }
     let wall = t1.elapsed().as_secs_f64();
+    let curve_ious = curve_ious(&font, &placement, &kept_strokes);
     worst.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mean = ious.iter().sum::<f64>() / ious.len().max(1) as f64;
     let mut out = format!(
@@ -204,6 +237,13 @@ pub fn decompose(font_arg: &str, truth: bool, limit: Option<usize>) -> Result<St
         "reconstruction IoU: mean {mean:.4}, p5 {:.4}, min {:.4}\n",
         percentile(&ious, 5.0),
         percentile(&ious, 0.0)
+    );
+    out += &format!(
+        "against the glyph's curves (flattened to {CURVE_TOLERANCE} units, not {}; measured after the timed pass): mean {:.4}, p5 {:.4}, min {:.4}\n",
+        crate::outline::FLATTEN_TOLERANCE,
+        curve_ious.iter().sum::<f64>() / curve_ious.len().max(1) as f64,
+        percentile(&curve_ious, 5.0),
+        percentile(&curve_ious, 0.0)
     );
     if truth {
         let m = stroke_ious.iter().sum::<f64>() / stroke_ious.len().max(1) as f64;
