@@ -484,6 +484,8 @@ const OPENING_SPACING: f64 = 3.0;
 const OPENING_START_STEP: f64 = 6.0;
 /// An opening's path is read for the other glyph's ink at points this far apart.
 const OPENING_STEP: f64 = 2.0;
+/// A point of an opening this near the other glyph's outline counts as on its ink.
+const INK_MARGIN: f64 = 1.0;
 /// An opening runs where the other glyph has no ink: at most this share of it may cross ink.
 const MAX_OPENING_INK: f64 = 0.25;
 
@@ -538,6 +540,16 @@ fn opening(
     let outer = split_edges(outer, OPENING_SPACING);
     let hole = split_edges(hole, OPENING_SPACING);
     // (ink along the cut, its length, outer vertex, hole vertex), least ink then shortest.
+    let edges: Vec<kurbo::Line> = other
+        .iter()
+        .flat_map(|r| (0..r.len()).map(|k| kurbo::Line::new(r[k], r[(k + 1) % r.len()])))
+        .collect();
+    let near_ink = |p: Point| {
+        use kurbo::ParamCurveNearest;
+        edges
+            .iter()
+            .any(|e| e.nearest(p, 0.0).distance_sq < INK_MARGIN * INK_MARGIN)
+    };
     let mut best: Option<(f64, f64, usize, usize)> = None;
     let mut along = f64::INFINITY;
     for j in 0..hole.len() {
@@ -557,7 +569,8 @@ fn opening(
             let steps = (len / OPENING_STEP).ceil().max(1.0) as usize;
             let mut inked = 0;
             for k in 0..steps {
-                if winding(other, h.lerp(o, (k as f64 + 0.5) / steps as f64)) != 0 {
+                let p = h.lerp(o, (k as f64 + 0.5) / steps as f64);
+                if winding(other, p) != 0 || near_ink(p) {
                     inked += 1;
                     if best.is_some_and(|b| b.0 == 0.0) {
                         break;

@@ -37,6 +37,149 @@ pub fn flatten(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     }
 }
 
+/// As [`flatten`], with the points along each curve moved off it so that the polygon keeps the
+/// curve's area: what a glyph's outline is read as for the decomposition.
+///
+/// A chord of length L across an arc that strays s from it (at most `tolerance`) misses about
+/// ⅔·L·s of area, always on the side the curve bulges to: flattened plainly, every convex
+/// curve comes out a little thin and every concave one a little full. AR PL SungtiL GB's
+/// hanzi flattened to 0.25 template units agree with their curves (flattened to 0.01) only to
+/// IoU 0.9964 on average, AR PL KaitiM GB's brush curves 0.9944 — more than the output fit
+/// loses at its finest accuracy. Moving each point along a curve outward (along the bisector
+/// of its two chords, away from the turn) by a third of the two chords' sags, each estimated
+/// from the turn at the point as κ·L²/8 with κ the turn over the chords' mean length, puts back
+/// each chord's missing area on the whole (⅔·s on both of its ends) and keeps the chords within
+/// about s/3 of the curve instead of s. A point is moved where both its chords lie on curves:
+/// inside a curve, or where two curves join smoothly (a TrueType outline's implied on-curve
+/// points, between its many short quadratic pieces); a corner, and the end of a curve at a
+/// straight side, stay on the outline. The points are kurbo's, one for one; only where kurbo's
+/// flattening gives a point that is not finite is the path flattened plainly ([`flatten`]).
+pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
+    // The direction a curve leaves its start and reaches its end (zero for a line).
+    let tangents = |from: Point, el: PathEl| match el {
+        PathEl::QuadTo(c, p) => (c - from, p - c),
+        PathEl::CurveTo(c1, c2, p) => (
+            if c1 != from { c1 - from } else { c2 - from },
+            if c2 != p { p - c2 } else { p - c1 },
+        ),
+        _ => (kurbo::Vec2::ZERO, kurbo::Vec2::ZERO),
+    };
+    // Whether a curve reaching a point along `a` goes on smoothly along `b` (within about 2°).
+    let smooth = |a: kurbo::Vec2, b: kurbo::Vec2| {
+        let (la, lb) = (a.hypot(), b.hypot());
+        la > 0.0 && lb > 0.0 && a.dot(b) > 0.0 && a.cross(b).abs() < 0.035 * la * lb
+    };
+    // Each ring's points, and whether each may move (both its chords on curves).
+    let mut rings = Vec::new();
+    let mut ring: (Polygon, Vec<bool>) = Default::default();
+    let (mut last, mut start, mut finite) = (Point::ZERO, Point::ZERO, true);
+    // How the last element reached `last` (zero after a line), and how the ring's first element
+    // left `start` (zero for a line).
+    let (mut reached, mut left_start) = (kurbo::Vec2::ZERO, kurbo::Vec2::ZERO);
+    for &el in path.elements() {
+        match el {
+            PathEl::MoveTo(p) => {
+                finish_keeping_area(&mut ring, false, &mut rings);
+                ring.0.push(p);
+                ring.1.push(false);
+                start = p;
+                left_start = kurbo::Vec2::ZERO;
+            }
+            PathEl::LineTo(p) => {
+                ring.0.push(p);
+                ring.1.push(false);
+            }
+            PathEl::QuadTo(..) | PathEl::CurveTo(..) => {
+                let (leaves, _) = tangents(last, el);
+                if ring.0.len() == 1 {
+                    left_start = leaves;
+                } else if smooth(reached, leaves) {
+                    *ring.1.last_mut().expect("a ring has its start") = true;
+                }
+                let mut chords = Vec::new();
+                kurbo::flatten([PathEl::MoveTo(last), el], tolerance, |e| {
+                    if let PathEl::LineTo(p) = e {
+                        chords.push(p);
+                    }
+                });
+                let n = chords.len();
+                for (k, p) in chords.into_iter().enumerate() {
+                    finite &= p.is_finite();
+                    ring.0.push(p);
+                    ring.1.push(k + 1 < n);
+                }
+            }
+            PathEl::ClosePath => {
+                // The ring closes smoothly where its last curve ends at its start and goes on
+                // into its first.
+                let closes = last == start && smooth(reached, left_start);
+                finish_keeping_area(&mut ring, closes, &mut rings);
+                last = start;
+            }
+        }
+        reached = tangents(last, el).1;
+        if let Some(p) = el.end_point() {
+            last = p;
+        }
+    }
+    finish_keeping_area(&mut ring, false, &mut rings);
+    if finite {
+        rings
+    } else {
+        flatten(path, tolerance)
+    }
+}
+
+/// Closes the ring being flattened by [`flatten_keeping_area`] (its repeated points dropped: a
+/// point that may move and one that may not count as one that may not; its start may move if
+/// it `closes_smoothly`), moves the points that may, and files it if it has three or more.
+fn finish_keeping_area(
+    ring: &mut (Polygon, Vec<bool>),
+    closes_smoothly: bool,
+    rings: &mut Vec<Polygon>,
+) {
+    let (pts, movable) = (std::mem::take(&mut ring.0), std::mem::take(&mut ring.1));
+    let mut kept: Vec<(Point, bool)> = Vec::with_capacity(pts.len());
+    for (p, m) in pts.into_iter().zip(movable) {
+        match kept.last_mut() {
+            Some(last) if last.0 == p => last.1 &= m,
+            _ => kept.push((p, m)),
+        }
+    }
+    while kept.len() > 1 && kept.first().map(|f| f.0) == kept.last().map(|l| l.0) {
+        kept.pop();
+    }
+    let n = kept.len();
+    if n < 3 {
+        return;
+    }
+    kept[0].1 = closes_smoothly;
+    let moved = (0..n)
+        .map(|i| {
+            let (v, movable) = kept[i];
+            let (a, b) = (kept[(i + n - 1) % n].0, kept[(i + 1) % n].0);
+            let (d1, d2) = (a - v, b - v);
+            let (l1, l2) = (d1.hypot(), d2.hypot());
+            if !movable || l1 <= 0.0 || l2 <= 0.0 {
+                return v;
+            }
+            let (u1, u2) = (d1 / l1, d2 / l2);
+            // The turn from the incoming chord to the outgoing one; the bisector of the two
+            // chords points into it, towards the centre of curvature.
+            let turn = (-u1).cross(u2).atan2((-u1).dot(u2)).abs();
+            let bisector = u1 + u2;
+            let length = bisector.hypot();
+            if length < 1e-12 {
+                return v;
+            }
+            let curvature = turn / (0.5 * (l1 + l2));
+            let shift = curvature * (l1 * l1 + l2 * l2) / 24.0;
+            v - bisector * (shift / length)
+        })
+        .collect();
+    rings.push(moved);
+}
+
 /// Closed polygons from a stream of move, line and close elements (see [`flatten`]).
 fn polygons_of(emit: impl FnOnce(&mut dyn FnMut(PathEl))) -> Vec<Polygon> {
     let mut out = Vec::new();
@@ -745,6 +888,48 @@ pub(crate) fn test_region() -> Vec<Polygon> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A circle (four cubic arcs joined smoothly) and a rounded rectangle (four arcs between
+    /// straight sides), flattened to 0.25: plainly, the polygon is thin by about ⅔ of the
+    /// tolerance along every curve; keeping the area, the circle is within a tenth of that and
+    /// its points within the tolerance of the curve, the rectangle (whose arcs' first and last
+    /// chords keep their ends on the sides) within a fifth, the points where an arc meets a
+    /// straight side kept.
+    #[test]
+    fn flattening_keeps_the_curves_area() {
+        use kurbo::Shape;
+        let circle = kurbo::Circle::new((300.0, 200.0), 100.0);
+        let exact = std::f64::consts::PI * 100.0 * 100.0;
+        let plain = net_area(&flatten(&circle.to_path(0.001), 0.25));
+        let kept_rings = flatten_keeping_area(&circle.to_path(0.001), 0.25);
+        let kept = net_area(&kept_rings);
+        let perimeter = 2.0 * std::f64::consts::PI * 100.0;
+        assert!(
+            exact - plain > 0.1 * 0.25 * perimeter,
+            "plain {plain} of {exact}"
+        );
+        assert!(
+            (kept - exact).abs() < 0.1 * (exact - plain),
+            "kept {kept}, plain {plain}, exact {exact}"
+        );
+        for p in &kept_rings[0] {
+            let r = (*p - Point::new(300.0, 200.0)).hypot();
+            assert!((r - 100.0).abs() <= 0.25, "{p:?} at {r}");
+        }
+        let square = kurbo::RoundedRect::new(0.0, 0.0, 400.0, 300.0, 60.0).to_path(0.001);
+        let exact = 400.0 * 300.0 - (4.0 - std::f64::consts::PI) * 60.0 * 60.0;
+        let plain = net_area(&flatten(&square, 0.25));
+        let kept = flatten_keeping_area(&square, 0.25);
+        assert!(
+            (net_area(&kept) - exact).abs() < 0.2 * (exact - plain),
+            "{} {plain} {exact}",
+            net_area(&kept)
+        );
+        // Where an arc meets a straight side (x = 60 on the bottom side), the point is kept.
+        assert!(kept[0]
+            .iter()
+            .any(|p| (p.x - 60.0).abs() < 1e-9 && p.y.abs() < 1e-9));
+    }
 
     /// A rectangle's moments are its area, its centre and its spread w² / 12, h² / 12; a hole
     /// takes its moments away; two rectangles apart spread about their common centre.

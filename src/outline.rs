@@ -4,11 +4,12 @@
 //! always on the left), and resampled evenly.
 
 use crate::geometry::{
-    flatten, perimeter, resample_closed, signed_area, union, Polygon, RingBoxes,
+    flatten_keeping_area, perimeter, resample_closed, signed_area, union, Polygon, RingBoxes,
 };
 use kurbo::{Affine, BezPath, ParamCurveNearest, Point};
 
-/// Flattening tolerance in template units.
+/// Flattening tolerance in template units (the chords are placed to keep the curves' area:
+/// [`crate::geometry::flatten_keeping_area`]).
 pub const FLATTEN_TOLERANCE: f64 = 0.25;
 
 /// A ring of a glyph's union with less area than this (square template units) and thinner than
@@ -50,7 +51,7 @@ impl Outline {
     pub fn from_path(path: &BezPath, to_box: Affine) -> Outline {
         let mut p = path.clone();
         p.apply_affine(to_box);
-        let contours = union(&flatten(&p, FLATTEN_TOLERANCE))
+        let contours = union(&flatten_keeping_area(&p, FLATTEN_TOLERANCE))
             .into_iter()
             .filter(|c| c.len() >= 3 && !is_debris(c))
             .collect();

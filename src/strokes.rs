@@ -68,6 +68,12 @@ const NEAR_LABEL: f64 = 12.0;
 /// (p5 0.9104 → 0.9191), WenQuanYi 0.9840 → 0.9843, FandolHei 0.9841 → 0.9844, KaitiM the
 /// same; 0.25 gives the same as 0.18 and 0.35 less (SungtiL 0.9695).
 const MAX_OUTSIDE: f64 = 0.18;
+/// A settled fit with less than this share of the carried stroke's area has collapsed onto a
+/// sliver of the outline (its runs snapped to one side of the stroke: AR PL SungtiL GB's 氧,
+/// whose 乚 came out a sliver of 821 square units against its 52244 carried, all three
+/// registrations alike, IoU 0.69): the stand-in takes its place where it fits the glyph. A
+/// Songti stroke fits at half the Kaiti template's area or more.
+const COLLAPSED_FIT: f64 = 0.1;
 /// The most of the area a stroke gains in [`take_corners`] or [`fill_gaps`] that may lie
 /// outside the glyph (as a share of what it gains inside, or of its area).
 const GROWN_OUTSIDE: f64 = 0.12;
@@ -699,7 +705,7 @@ fn register_and_fit(
             let stand_in = || stand_in.get_or_init(make_stand_in).clone();
             if !settled && (!is_simple(&out) || signed_area(&out) <= 0.0) {
                 out = stand_in();
-            } else if out == *c || !ok(&out) {
+            } else if out == *c || !ok(&out) || signed_area(&out) < COLLAPSED_FIT * signed_area(c) {
                 let alt = stand_in();
                 if ok(&alt) {
                     out = alt;
