@@ -99,10 +99,11 @@ const CURVE_TOLERANCE: f64 = 0.01;
 
 /// The reconstruction IoU of each glyph's strokes against its outline flattened to
 /// [`CURVE_TOLERANCE`] (template units). The decomposition measures its strokes against the
-/// outline flattened to [`crate::outline::FLATTEN_TOLERANCE`], whose chords cut inside every
-/// convex curve: on AR PL SungtiL GB's hanzi that outline and the finely flattened one agree
-/// only to IoU 0.9964 on average (AR PL KaitiM GB's brush curves 0.9944), so the figure it
-/// reports runs a little above the strokes' fidelity to the glyph itself.
+/// outline flattened to [`crate::outline::FLATTEN_TOLERANCE`], which agrees with the curves
+/// only so far (flattened plainly, AR PL SungtiL GB's hanzi to IoU 0.9964 on average, AR PL
+/// KaitiM GB's brush curves 0.9944; keeping the curves' area, as it is,
+/// [`crate::geometry::flatten_keeping_area`], 0.9976 and 0.9965 on the first 1500), so the
+/// figure it reports runs a little above the strokes' fidelity to the glyph itself.
 fn curve_ious(
     font: &Font,
     placement: &crate::placement::Placement,
