@@ -79,7 +79,7 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     for &el in path.elements() {
         match el {
             PathEl::MoveTo(p) => {
-                finish_keeping_area(&mut ring, false, &mut rings);
+                finish_keeping_area(&mut ring, false, tolerance, &mut rings);
                 ring.0.push(p);
                 ring.1.push(false);
                 start = p;
@@ -113,7 +113,7 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
                 // The ring closes smoothly where its last curve ends at its start and goes on
                 // into its first.
                 let closes = last == start && smooth(reached, left_start);
-                finish_keeping_area(&mut ring, closes, &mut rings);
+                finish_keeping_area(&mut ring, closes, tolerance, &mut rings);
                 last = start;
             }
         }
@@ -122,7 +122,7 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
             last = p;
         }
     }
-    finish_keeping_area(&mut ring, false, &mut rings);
+    finish_keeping_area(&mut ring, false, tolerance, &mut rings);
     if finite {
         rings
     } else {
@@ -132,10 +132,14 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
 
 /// Closes the ring being flattened by [`flatten_keeping_area`] (its repeated points dropped: a
 /// point that may move and one that may not count as one that may not; its start may move if
-/// it `closes_smoothly`), moves the points that may, and files it if it has three or more.
+/// it `closes_smoothly`), moves the points that may, and files it if it has three or more. A
+/// chord's sag is taken as at most the flattening's `tolerance`, which kurbo keeps it within:
+/// the estimate from the turn runs over it only where a curve turns sharply within a few
+/// chords (a cusp), and the point is then moved no farther than ⅔ of the tolerance.
 fn finish_keeping_area(
     ring: &mut (Polygon, Vec<bool>),
     closes_smoothly: bool,
+    tolerance: f64,
     rings: &mut Vec<Polygon>,
 ) {
     let (pts, movable) = (std::mem::take(&mut ring.0), std::mem::take(&mut ring.1));
@@ -173,7 +177,8 @@ fn finish_keeping_area(
                 return v;
             }
             let curvature = turn / (0.5 * (l1 + l2));
-            let shift = curvature * (l1 * l1 + l2 * l2) / 24.0;
+            let sag = |l: f64| (curvature * l * l / 8.0).min(tolerance);
+            let shift = (sag(l1) + sag(l2)) / 3.0;
             v - bisector * (shift / length)
         })
         .collect();
