@@ -102,8 +102,8 @@ const CURVE_TOLERANCE: f64 = 0.01;
 /// outline flattened to [`crate::outline::FLATTEN_TOLERANCE`], which agrees with the curves
 /// only so far (flattened plainly, AR PL SungtiL GB's hanzi to IoU 0.9964 on average, AR PL
 /// KaitiM GB's brush curves 0.9944; keeping the curves' area, as it is,
-/// [`crate::geometry::flatten_keeping_area`], 0.9976 and 0.9965 on the first 1500), so the
-/// figure it reports runs a little above the strokes' fidelity to the glyph itself.
+/// [`crate::geometry::flatten_keeping_area`], 0.9981 and 0.9969), so the figure it reports
+/// runs a little above the strokes' fidelity to the glyph itself.
 fn curve_ious(
     font: &Font,
     placement: &crate::placement::Placement,

@@ -21,8 +21,8 @@
 
 use crate::disjoint::DisjointSets;
 use crate::geometry::{
-    bbox, box_onto, corners, intersection_area, net_area, perimeter, resample_open_n, signed_area,
-    split_edges, Polygon,
+    bbox, box_onto, corners, distance_to_rings, intersection_area, net_area, perimeter,
+    resample_open_n, signed_area, split_edges, Polygon,
 };
 use crate::mesh::Mesh;
 use crate::simple::segment_meets_ring;
@@ -384,12 +384,7 @@ fn cut_among(whole: &[Polygon], parts: &[Vec<Polygon>]) -> Option<Vec<Vec<Polygo
         if winding(&[part], p) != 0 {
             return 0.0;
         }
-        (0..part.len())
-            .map(|k| {
-                let line = kurbo::Line::new(part[k], part[(k + 1) % part.len()]);
-                kurbo::ParamCurveNearest::nearest(&line, p, 1e-9).distance_sq
-            })
-            .fold(f64::INFINITY, f64::min)
+        distance_to_rings(std::slice::from_ref(part), p)
     };
     let mut label: Vec<usize> = tris
         .iter()
@@ -540,16 +535,6 @@ fn opening(
     let outer = split_edges(outer, OPENING_SPACING);
     let hole = split_edges(hole, OPENING_SPACING);
     // (ink along the cut, its length, outer vertex, hole vertex), least ink then shortest.
-    let edges: Vec<kurbo::Line> = other
-        .iter()
-        .flat_map(|r| (0..r.len()).map(|k| kurbo::Line::new(r[k], r[(k + 1) % r.len()])))
-        .collect();
-    let near_ink = |p: Point| {
-        use kurbo::ParamCurveNearest;
-        edges
-            .iter()
-            .any(|e| e.nearest(p, 0.0).distance_sq < INK_MARGIN * INK_MARGIN)
-    };
     let mut best: Option<(f64, f64, usize, usize)> = None;
     let mut along = f64::INFINITY;
     for j in 0..hole.len() {
@@ -570,7 +555,7 @@ fn opening(
             let mut inked = 0;
             for k in 0..steps {
                 let p = h.lerp(o, (k as f64 + 0.5) / steps as f64);
-                if winding(other, p) != 0 || near_ink(p) {
+                if winding(other, p) != 0 || distance_to_rings(other, p) < INK_MARGIN {
                     inked += 1;
                     if best.is_some_and(|b| b.0 == 0.0) {
                         break;

@@ -77,6 +77,7 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
     // left `start` (zero for a line).
     let (mut reached, mut left_start) = (kurbo::Vec2::ZERO, kurbo::Vec2::ZERO);
     for &el in path.elements() {
+        let (leaves, reaches) = tangents(last, el);
         match el {
             PathEl::MoveTo(p) => {
                 finish_keeping_area(&mut ring, false, tolerance, &mut rings);
@@ -90,7 +91,6 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
                 ring.1.push(false);
             }
             PathEl::QuadTo(..) | PathEl::CurveTo(..) => {
-                let (leaves, _) = tangents(last, el);
                 if ring.0.len() == 1 {
                     left_start = leaves;
                 } else if smooth(reached, leaves) {
@@ -117,7 +117,7 @@ pub fn flatten_keeping_area(path: &BezPath, tolerance: f64) -> Vec<Polygon> {
                 last = start;
             }
         }
-        reached = tangents(last, el).1;
+        reached = reaches;
         if let Some(p) = el.end_point() {
             last = p;
         }
@@ -330,6 +330,20 @@ pub fn split_edges(ring: &[Point], step: f64) -> Polygon {
         out.extend((0..pieces).map(|k| a.lerp(b, k as f64 / pieces as f64)));
     }
     out
+}
+
+/// The distance from `p` to the nearest edge of `rings` (infinite for no edges).
+pub fn distance_to_rings<R: AsRef<[Point]>>(rings: &[R], p: Point) -> f64 {
+    use kurbo::ParamCurveNearest;
+    rings
+        .iter()
+        .flat_map(|r| {
+            let r = r.as_ref();
+            (0..r.len()).map(move |k| kurbo::Line::new(r[k], r[(k + 1) % r.len()]))
+        })
+        .map(|e| e.nearest(p, 1e-9).distance_sq)
+        .fold(f64::INFINITY, f64::min)
+        .sqrt()
 }
 
 /// The scales, x and y, that lay the box `from` on the box `onto` (each `(x0, y0, x1, y1)`);

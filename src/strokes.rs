@@ -71,8 +71,8 @@ const MAX_OUTSIDE: f64 = 0.18;
 /// A settled fit with less than this share of the carried stroke's area has collapsed onto a
 /// sliver of the outline (its runs snapped to one side of the stroke: AR PL SungtiL GB's 氧,
 /// whose 乚 came out a sliver of 821 square units against its 52244 carried, all three
-/// registrations alike, IoU 0.69): the stand-in takes its place where it fits the glyph. A
-/// Songti stroke fits at half the Kaiti template's area or more.
+/// registrations alike, IoU 0.69): the stand-in takes its place where it fits the glyph. The
+/// glyph's other nine strokes fitted at 0.56–0.84 of their carried area.
 const COLLAPSED_FIT: f64 = 0.1;
 /// The most of the area a stroke gains in [`take_corners`] or [`fill_gaps`] that may lie
 /// outside the glyph (as a share of what it gains inside, or of its area).

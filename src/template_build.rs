@@ -16,8 +16,8 @@
 
 use crate::charset;
 use crate::error::{Error, Result};
-use crate::geometry::resample_open;
 use crate::geometry::signed_area;
+use crate::geometry::{distance_to_rings, resample_open};
 use crate::simple::is_simple;
 use crate::template::{quantize, StrokeTemplate, Template, Templates, VertexRef, MEDIAN_STEP};
 use crate::triangulate::{triangle_area, triangulate_polygon, winding};
@@ -592,18 +592,6 @@ fn refine_keys(dense: &[Point], s: &[f64], keys: &[usize], max_edge: f64) -> Vec
     keys
 }
 
-fn dist_to_ring(ring: &[Point], p: Point) -> f64 {
-    let n = ring.len();
-    (0..n)
-        .map(|i| {
-            kurbo::Line::new(ring[i], ring[(i + 1) % n])
-                .nearest(p, 1e-9)
-                .distance_sq
-        })
-        .fold(f64::INFINITY, f64::min)
-        .sqrt()
-}
-
 use kurbo::ParamCurveNearest;
 
 /// Whether `p` lies inside `ring` by more than `margin`.
@@ -612,7 +600,7 @@ fn inside_by(ring: &[Point], p: Point, margin: f64) -> bool {
     if p.x <= x0 || p.x >= x1 || p.y <= y0 || p.y >= y1 {
         return false;
     }
-    winding(&[ring], p) != 0 && dist_to_ring(ring, p) > margin
+    winding(&[ring], p) != 0 && distance_to_rings(&[ring], p) > margin
 }
 
 fn min_angle_deg(a: Point, b: Point, c: Point) -> f64 {
